@@ -1,0 +1,1 @@
+"""Signal analysis: stationary part, amplitudes, spectra, regimes, sweeps."""

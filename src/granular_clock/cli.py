@@ -1,0 +1,67 @@
+"""The ``granular-clock`` command.
+
+Each concern registers its own sub-commands from a ``commands`` module
+(``granular_clock.md.commands``, ``granular_clock.model.commands``, ...), each with
+a ``register(subparsers)`` function; the handlers call the same public functions a
+notebook would.  Heavy imports happen inside handlers so that ``--help`` is fast.
+
+Bad input (:class:`~granular_clock.errors.UserInputError`) becomes one line on
+stderr and exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+from granular_clock import __version__
+from granular_clock.errors import UserInputError
+
+#: Modules that contribute sub-commands, in the order they appear in ``--help``.
+COMMAND_MODULES = (
+    "granular_clock.md.commands",
+    "granular_clock.analysis.commands",
+    "granular_clock.model.commands",
+    "granular_clock.plots.commands",
+    "granular_clock.io.commands",
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="granular-clock",
+        description="Simulate, analyse and explain the granular clock.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
+    subparsers.required = True
+    for name in COMMAND_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:  # that concern has no commands yet
+                continue
+            raise
+        module.register(subparsers)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``granular-clock``; returns the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        status = args.handler(args)
+    except UserInputError as exc:
+        print(f"granular-clock: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("granular-clock: interrupted", file=sys.stderr)
+        return 130
+    return int(status or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,15 @@
+"""Exceptions that the command line turns into one clear line and exit status 2."""
+
+from __future__ import annotations
+
+
+class UserInputError(ValueError):
+    """Bad input from the user: a parameter out of range, a bad file, an unknown key.
+
+    The message names the parameter, the value given and what is allowed, e.g.
+    ``alpha must be in (0, 1], got 1.3``.
+    """
+
+
+class FileFormatError(UserInputError):
+    """A file that is missing, corrupt, or not one of ours."""

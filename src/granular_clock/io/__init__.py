@@ -1,0 +1,1 @@
+"""Files: run files (HDF5), checkpoints, exports."""

@@ -1,0 +1,1 @@
+"""The empirical four-variable model of the granular clock (paper, section 3)."""
