@@ -1,1 +1,31 @@
-"""Files: run files (HDF5), checkpoints, exports."""
+"""Files: run files (HDF5), checkpoints, exports.
+
+:func:`write_run` writes a run file atomically, :func:`read_run` reads it back
+into a :class:`RunData`, :func:`open_timeseries` gives its time series as an
+:mod:`xarray` dataset and :func:`write_xyz` exports snapshots as extended XYZ
+(OVITO).  The layout is documented in ``docs/files.md``.
+"""
+
+from granular_clock.io.atomic import atomic_write
+from granular_clock.io.runfile import (
+    FORMAT,
+    FORMAT_VERSION,
+    RunData,
+    open_timeseries,
+    read_root_attrs,
+    read_run,
+    write_run,
+)
+from granular_clock.io.xyz import write_xyz
+
+__all__ = [
+    "FORMAT",
+    "FORMAT_VERSION",
+    "RunData",
+    "atomic_write",
+    "open_timeseries",
+    "read_root_attrs",
+    "read_run",
+    "write_run",
+    "write_xyz",
+]

@@ -1,0 +1,68 @@
+"""Atomic replacement of a file: write a temporary sibling, fsync, rename.
+
+A reader (or a crash at any instant, including ``SIGKILL``) sees either the old
+complete file or the new complete file, never a half-written one: the new
+content goes to ``.<name>.tmp-<pid>`` in the same folder (same file system, so
+the rename is atomic), is flushed to disk with ``fsync``, and only then replaces
+the target with :func:`os.replace`.  The folder is fsynced too, so the rename
+itself survives a power cut.
+
+A ``SIGKILL`` while the temporary file is being written leaves that temporary
+file behind (nothing can clean up after ``SIGKILL``); the target is untouched.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Iterator
+from pathlib import Path
+
+
+def temporary_path(path: str | Path) -> Path:
+    """Name of the temporary sibling used to write ``path``: ``.<name>.tmp-<pid>``."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def fsync_path(path: str | Path) -> None:
+    """Flush a file's (or a folder's) content and metadata to disk."""
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+@contextlib.contextmanager
+def atomic_write(path: str | Path) -> Iterator[Path]:
+    """Context manager yielding a temporary path that replaces ``path`` on success.
+
+    Write the new content to the yielded path and close it inside the ``with``
+    block.  On normal exit the temporary file is fsynced and renamed onto
+    ``path``; if the block raises, the temporary file is removed and ``path`` is
+    left exactly as it was.
+
+    Parameters
+    ----------
+    path : str or Path
+        Final destination.  Its folder must exist.
+
+    Yields
+    ------
+    Path
+        The temporary file to write, in the same folder as ``path``.
+    """
+    path = Path(path)
+    tmp = temporary_path(path)
+    try:
+        yield tmp
+        fsync_path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    # Make the rename durable; some file systems refuse to fsync a folder.
+    with contextlib.suppress(OSError):
+        fsync_path(path.parent if str(path.parent) else Path("."))

@@ -1,0 +1,137 @@
+"""Sub-commands ``granular-clock info`` and ``granular-clock export``.
+
+Both call the public functions of :mod:`granular_clock.io`; bad files raise
+:class:`~granular_clock.errors.FileFormatError`, which the command line prints as
+one line with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from granular_clock.errors import UserInputError
+
+EXPORT_FORMATS = ("xyz",)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``info`` and ``export`` to the ``granular-clock`` command."""
+    info = subparsers.add_parser(
+        "info",
+        help="describe a run file",
+        description="Print a run file's configuration, completeness, samples, "
+        "simulated time and collisions.",
+    )
+    info.add_argument("run", type=Path, metavar="RUN.h5", help="run file")
+    info.add_argument("--json", action="store_true", help="print one JSON object instead")
+    info.set_defaults(handler=info_command)
+
+    export = subparsers.add_parser(
+        "export",
+        help="export a run's snapshots (e.g. extended XYZ for OVITO)",
+        description="Write a run's snapshots (or its final state if it has none) "
+        "in another format.",
+    )
+    export.add_argument("run", type=Path, metavar="RUN.h5", help="run file")
+    export.add_argument(
+        "--format", choices=EXPORT_FORMATS, default="xyz", help="output format (default xyz)"
+    )
+    export.add_argument(
+        "--out", type=Path, default=None, metavar="FILE", help="output file (default RUN.xyz)"
+    )
+    export.add_argument(
+        "--every", type=int, default=1, metavar="K", help="write one snapshot in K (default 1)"
+    )
+    export.set_defaults(handler=export_command)
+
+
+def run_summary(path: str | Path) -> dict[str, Any]:
+    """JSON-able summary of a run file (what ``granular-clock info --json`` prints).
+
+    Keys: ``path``, ``format_version``, ``package_version``, ``created``,
+    ``complete``, ``n_samples``, ``t_first``, ``t_last`` (sample times),
+    ``final_time``, ``collisions`` (cumulative at the last sample, or ``None``),
+    ``n_snapshots``, ``has_checkpoint``, ``checkpoint_meta``, ``config`` (dict).
+    """
+    from granular_clock.io.runfile import read_root_attrs, read_run
+
+    run = read_run(path)
+    t = run.timeseries["t"]
+    collisions = run.timeseries.get("collisions")
+    return {
+        "path": str(run.path),
+        "format_version": read_root_attrs(path).get("format_version"),
+        "package_version": run.package_version,
+        "created": run.attrs.get("created"),
+        "complete": run.complete,
+        "n_samples": int(len(t)),
+        "t_first": float(t[0]) if len(t) else None,
+        "t_last": float(t[-1]) if len(t) else None,
+        "final_time": float(run.final["t"]),
+        "collisions": int(collisions[-1]) if collisions is not None and len(collisions) else None,
+        "n_snapshots": 0 if run.snapshots is None else int(len(run.snapshots["t"])),
+        "has_checkpoint": run.checkpoint_meta is not None,
+        "checkpoint_meta": run.checkpoint_meta,
+        "config": run.config.to_dict(),
+    }
+
+
+def _format_number(value: float | None) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "-"
+    return f"{value:g}"
+
+
+def info_command(args: argparse.Namespace) -> int:
+    """Handler of ``granular-clock info``."""
+    from granular_clock.config import SimulationConfig
+
+    summary = run_summary(args.run)
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+        return 0
+    config = SimulationConfig.from_dict(summary["config"])
+    stop = []
+    if config.duration is not None:
+        stop.append(f"duration {config.duration:g}")
+    if config.collisions is not None:
+        stop.append(f"{config.collisions} collisions")
+    lines = [
+        f"run file        {summary['path']}",
+        f"written by      granular_clock {summary['package_version']} "
+        f"(format {summary['format_version']}, {summary['created']})",
+        f"complete        {'yes' if summary['complete'] else 'no'} (stop at {' or '.join(stop)})"
+        + (", has a checkpoint" if summary["has_checkpoint"] else ""),
+        f"samples         {summary['n_samples']} "
+        f"(t = {_format_number(summary['t_first'])} .. {_format_number(summary['t_last'])})",
+        f"simulated time  {_format_number(summary['final_time'])}",
+        "collisions      " + ("-" if summary["collisions"] is None else str(summary["collisions"])),
+        f"snapshots       {summary['n_snapshots']}",
+        "config:",
+    ]
+    lines.extend("  " + line if line else "" for line in config.to_toml().splitlines())
+    print("\n".join(lines))
+    return 0
+
+
+def export_command(args: argparse.Namespace) -> int:
+    """Handler of ``granular-clock export``."""
+    from granular_clock.io.runfile import read_run
+    from granular_clock.io.xyz import write_xyz
+
+    if args.every < 1:
+        raise UserInputError(f"--every must be a positive integer, got {args.every}")
+    out = args.out if args.out is not None else args.run.with_suffix(".xyz")
+    if out.resolve() == args.run.resolve():
+        raise UserInputError(f"--out {str(out)!r} would overwrite the run file")
+    run = read_run(args.run)
+    try:
+        frames = write_xyz(run, out, every=args.every)
+    except OSError as exc:
+        raise UserInputError(f"cannot write {str(out)!r}: {exc.strerror or exc}") from exc
+    print(f"wrote {frames} frame(s) of {run.config.n_discs} discs to {out}")
+    return 0

@@ -1,0 +1,763 @@
+"""The run file: one self-describing HDF5 file per event-driven run.
+
+The layout is documented in ``docs/files.md``; in short::
+
+    /                     attrs: format, format_version, package_version, config,
+                          complete, units, species_names, created, <config scalars>,
+                          <extra attributes>
+    /timeseries/t         [sample]                  float64
+    /timeseries/n_left    [sample, species]         float64
+    /timeseries/temperature [sample, species]       float64
+    /timeseries/mean_height [sample, species, side] float64
+    /timeseries/collisions  [sample]                int64
+    /timeseries/events      [sample, kind]          int64   (attr kinds)
+    /snapshots/t, x, y, vx, vy   [frame], [frame, disc]      (optional)
+    /final/x, y, vx, vy, diameter, mass  [disc] float64; species [disc] int32; attr t
+    /checkpoint/<name>    engine state, stored bit for bit; attr meta (optional)
+
+Dimensions are HDF5 dimension scales in the netCDF-4 convention, so
+``xarray.open_dataset(path, group="timeseries", engine="h5netcdf")`` gives named
+dimensions ``sample``, ``species``, ``side``, ``kind`` with ``t`` as a coordinate.
+
+Every write goes through :func:`granular_clock.io.atomic.atomic_write`: a crash at
+any instant leaves the previous complete file or the new complete file.
+
+Units: lengths in ``sigma1``, masses in ``m``, times in ``sqrt(sigma1/g)``,
+energies (and temperatures) in ``m g sigma1``.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import h5py
+import numpy as np
+
+from granular_clock import __version__
+from granular_clock.config import SimulationConfig
+from granular_clock.errors import FileFormatError
+from granular_clock.io.atomic import atomic_write
+
+if TYPE_CHECKING:  # pragma: no cover
+    import xarray
+
+#: Value of the root attribute ``format`` of every run file.
+FORMAT = "granular_clock.run"
+#: Layout version written by this code; files with a larger one are refused.
+FORMAT_VERSION = 1
+
+UNITS = {
+    "length": "sigma1 (small-disc diameter)",
+    "mass": "m (disc mass)",
+    "time": "sqrt(sigma1/g)",
+    "velocity": "sqrt(g sigma1)",
+    "energy": "m g sigma1",
+    "temperature": "m g sigma1",
+}
+
+SIDES = ("L", "R")
+
+# The netCDF-4 marker of a dimension that has no coordinate variable.
+_PURE_DIMENSION = "This is a netCDF dimension but not a netCDF variable."
+
+#: Known time series: dimensions, dtype, units, description.
+TIMESERIES_LAYOUT: dict[str, tuple[tuple[str, ...], type, str, str]] = {
+    "t": (("sample",), np.float64, "sqrt(sigma1/g)", "simulated time of each sample"),
+    "n_left": (
+        ("sample", "species"),
+        np.float64,
+        "1",
+        "fraction of each species in box L (x < W/2)",
+    ),
+    "temperature": (
+        ("sample", "species"),
+        np.float64,
+        "m g sigma1",
+        "granular temperature of each species",
+    ),
+    "mean_height": (
+        ("sample", "species", "side"),
+        np.float64,
+        "sigma1",
+        "mean height y of each species in each box (side 0 = L, x < W/2; 1 = R)",
+    ),
+    "collisions": (("sample",), np.int64, "1", "cumulative number of disc-disc collisions"),
+    "events": (
+        ("sample", "kind"),
+        np.int64,
+        "1",
+        "cumulative number of events of each kind (kind names in attribute kinds)",
+    ),
+}
+
+SNAPSHOT_LAYOUT: dict[str, tuple[str, str]] = {
+    "t": ("sqrt(sigma1/g)", "simulated time of each snapshot"),
+    "x": ("sigma1", "disc centre x, 0 <= x <= W"),
+    "y": ("sigma1", "disc centre y, 0 <= y <= H"),
+    "vx": ("sqrt(g sigma1)", "disc velocity along x"),
+    "vy": ("sqrt(g sigma1)", "disc velocity along y"),
+}
+
+FINAL_LAYOUT: dict[str, tuple[type, str, str]] = {
+    "x": (np.float64, "sigma1", "disc centre x, 0 <= x <= W"),
+    "y": (np.float64, "sigma1", "disc centre y, 0 <= y <= H"),
+    "vx": (np.float64, "sqrt(g sigma1)", "disc velocity along x"),
+    "vy": (np.float64, "sqrt(g sigma1)", "disc velocity along y"),
+    "diameter": (np.float64, "sigma1", "disc diameter"),
+    "mass": (np.float64, "m", "disc mass"),
+    "species": (np.int32, "1", "species index of each disc (names: root attribute species_names)"),
+}
+
+# Datasets in /timeseries that hold dimensions rather than data.
+_TIMESERIES_DIMENSIONS = ("sample", "species", "side", "kind")
+
+# Root attributes with a fixed meaning (never taken from extra_attrs).
+_RESERVED_ROOT_ATTRS = (
+    "format",
+    "format_version",
+    "package_version",
+    "config",
+    "complete",
+    "units",
+    "species_names",
+    "created",
+    "json_attrs",
+)
+
+
+@dataclass
+class RunData:
+    """Everything a run file holds, in memory.
+
+    Attributes
+    ----------
+    path : Path
+        The file read.
+    config : SimulationConfig
+        The run's configuration.
+    package_version : str
+        ``granular_clock.__version__`` of the writer.
+    complete : bool
+        Whether the run reached its stop condition (``False`` for a checkpoint of
+        a run still going, or one that was killed).
+    species_names : list of str
+        Name of each species, indexed like the ``species`` axis.
+    timeseries : dict
+        ``t`` [samples] float64, ``n_left`` and ``temperature`` [samples, species]
+        float64, ``mean_height`` [samples, species, 2] float64, ``collisions``
+        [samples] int64, ``events`` [samples, kinds] int64, any other series the
+        writer stored; plus ``event_kinds`` (list of str) when ``events`` is there.
+    snapshots : dict or None
+        ``t`` [k], ``x``, ``y``, ``vx``, ``vy`` [k, N] float64, or ``None``.
+    final : dict
+        ``x``, ``y``, ``vx``, ``vy``, ``diameter``, ``mass`` [N] float64,
+        ``species`` [N] int32 and ``t`` (0-d float64, time of that state).
+    checkpoint : dict or None
+        Engine state arrays, bit for bit as written; only with
+        ``read_run(..., load_checkpoint=True)``.
+    checkpoint_meta : dict or None
+        The JSON dict saved with the checkpoint (read whenever there is one).
+    attrs : dict
+        Other root attributes: ``created``, ``units`` (dict) and the writer's
+        extra attributes (JSON-encoded ones decoded).
+    """
+
+    path: Path
+    config: SimulationConfig
+    package_version: str
+    complete: bool
+    species_names: list[str]
+    timeseries: dict[str, Any]
+    snapshots: dict[str, np.ndarray] | None
+    final: dict[str, np.ndarray]
+    checkpoint: dict[str, np.ndarray] | None = None
+    checkpoint_meta: dict | None = None
+    attrs: dict = field(default_factory=dict)
+
+    @property
+    def n_samples(self) -> int:
+        """Number of time-series samples."""
+        return int(np.shape(self.timeseries["t"])[0])
+
+
+# ---------------------------------------------------------------------------- writing
+
+
+def write_run(
+    path: str | Path,
+    *,
+    config: SimulationConfig,
+    timeseries: Mapping[str, Any],
+    final: Mapping[str, Any],
+    snapshots: Mapping[str, Any] | None = None,
+    checkpoint: Mapping[str, Any] | None = None,
+    checkpoint_meta: Mapping[str, Any] | None = None,
+    complete: bool = False,
+    extra_attrs: Mapping[str, Any] | None = None,
+) -> None:
+    """Write (or atomically replace) a run file.
+
+    The file is written to ``.<name>.tmp-<pid>`` in the same folder, fsynced and
+    renamed onto ``path``, so a crash at any moment leaves either the previous
+    complete file or the new one.
+
+    Parameters
+    ----------
+    path : str or Path
+        Destination (conventionally ``*.h5``); its folder must exist.
+    config : SimulationConfig
+        Configuration of the run.
+    timeseries : mapping
+        ``t`` [S] (required), and optionally ``n_left``, ``temperature`` [S,
+        n_species], ``mean_height`` [S, n_species, 2], ``collisions`` [S]
+        (integers), ``events`` [S, n_kinds] (integers) with ``event_kinds`` (list
+        of n_kinds str, the column names).  Other keys are stored as they are,
+        with the first axis the sample axis.
+    final : mapping
+        The last state: ``x``, ``y``, ``vx``, ``vy``, ``diameter``, ``mass`` [N],
+        ``species`` [N] (integer index into ``config.species``) and ``t`` (scalar,
+        simulated time of that state).  ``N`` must be ``config.n_discs``.
+    snapshots : mapping, optional
+        ``t`` [k] and ``x``, ``y``, ``vx``, ``vy`` [k, N]; other [k, N] keys are
+        stored too.
+    checkpoint : mapping of str to array, optional
+        Opaque engine state; each array is stored bit for bit (dtype and shape
+        kept, no compression).
+    checkpoint_meta : mapping, optional
+        JSON-able dict stored with the checkpoint (attribute ``meta``).
+    complete : bool
+        Whether the run reached its stop condition.
+    extra_attrs : mapping, optional
+        More root attributes; numbers, strings and bools are stored as they are,
+        anything else JSON-encoded (and decoded again by :func:`read_run`).
+
+    Raises
+    ------
+    ValueError
+        If an array has the wrong shape or type, a required key is missing, or an
+        extra attribute clashes with a reserved name.
+    """
+    path = Path(path)
+    n_species = len(config.species)
+    n_discs = config.n_discs
+    prepared_series, event_kinds = _prepare_timeseries(timeseries, n_species)
+    prepared_final, final_time = _prepare_final(final, n_discs, n_species)
+    prepared_snapshots = None if snapshots is None else _prepare_snapshots(snapshots, n_discs)
+    prepared_checkpoint = None if checkpoint is None else _prepare_checkpoint(checkpoint)
+    meta_json = None
+    if checkpoint_meta is not None:
+        if prepared_checkpoint is None:
+            prepared_checkpoint = {}
+        meta_json = _to_json(dict(checkpoint_meta), "checkpoint_meta")
+    root_attrs, json_names = _prepare_root_attrs(config, complete, extra_attrs)
+
+    with atomic_write(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            for key, value in root_attrs.items():
+                f.attrs[key] = value
+            f.attrs["json_attrs"] = json.dumps(json_names)
+            _write_timeseries(f, prepared_series, event_kinds, config)
+            if prepared_snapshots is not None:
+                _write_snapshots(f, prepared_snapshots)
+            _write_final(f, prepared_final, final_time)
+            if prepared_checkpoint is not None:
+                _write_checkpoint(f, prepared_checkpoint, meta_json)
+
+
+def _prepare_root_attrs(
+    config: SimulationConfig, complete: bool, extra_attrs: Mapping[str, Any] | None
+) -> tuple[dict[str, Any], list[str]]:
+    config_dict = config.to_dict()
+    attrs: dict[str, Any] = {
+        "format": FORMAT,
+        "format_version": np.int64(FORMAT_VERSION),
+        "package_version": __version__,
+        "config": config.to_json(),
+        "complete": np.bool_(bool(complete)),
+        "units": json.dumps(UNITS),
+        "species_names": json.dumps([s.name for s in config.species]),
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    # Convenience copies of the scalar config fields; None (unset) is left out.
+    for key, value in config_dict.items():
+        if isinstance(value, bool | int | float | str):
+            attrs[key] = value
+    json_names: list[str] = []
+    for key, value in (extra_attrs or {}).items():
+        if not isinstance(key, str) or not key or "/" in key:
+            raise ValueError(
+                f"extra attribute names must be non-empty str without '/', got {key!r}"
+            )
+        if key in _RESERVED_ROOT_ATTRS or key in config_dict:
+            raise ValueError(
+                f"extra attribute {key!r} clashes with a reserved root attribute; "
+                f"reserved: {sorted(set(_RESERVED_ROOT_ATTRS) | set(config_dict))}"
+            )
+        if isinstance(value, bool | np.bool_ | str):
+            attrs[key] = value
+        elif isinstance(value, int | float | np.integer | np.floating):
+            attrs[key] = value
+        else:
+            attrs[key] = _to_json(value, f"extra attribute {key!r}")
+            json_names.append(key)
+    return attrs, json_names
+
+
+def _to_json(value: Any, what: str) -> str:
+    try:
+        return json.dumps(value, sort_keys=True, allow_nan=True)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{what} must be JSON-serialisable: {exc}") from exc
+
+
+def _as_real_array(value: Any, key: str, dtype: type) -> np.ndarray:
+    array = np.asarray(value)
+    if dtype is np.int64 or dtype is np.int32:
+        if array.size and array.dtype.kind not in "iu":
+            raise ValueError(f"{key} must hold integers, got dtype {array.dtype}")
+    elif array.size and array.dtype.kind not in "iuf":
+        raise ValueError(f"{key} must hold real numbers, got dtype {array.dtype}")
+    return np.ascontiguousarray(array, dtype=dtype)
+
+
+def _check_shape(array: np.ndarray, expected: tuple[int, ...], key: str, dims: str) -> None:
+    if array.shape != expected:
+        raise ValueError(f"{key} must have shape {dims} = {expected}, got {array.shape}")
+
+
+def _prepare_timeseries(
+    timeseries: Mapping[str, Any], n_species: int
+) -> tuple[dict[str, np.ndarray], list[str] | None]:
+    if "t" not in timeseries:
+        raise ValueError("timeseries must contain 't' (sample times)")
+    t = _as_real_array(timeseries["t"], "timeseries['t']", np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"timeseries['t'] must be 1-D [samples], got shape {t.shape}")
+    n_samples = t.shape[0]
+    event_kinds = timeseries.get("event_kinds")
+    if event_kinds is not None:
+        event_kinds = [str(kind) for kind in event_kinds]
+    if ("events" in timeseries) != (event_kinds is not None):
+        raise ValueError("timeseries 'events' and 'event_kinds' must be given together")
+    out: dict[str, np.ndarray] = {}
+    for key, value in timeseries.items():
+        if key == "event_kinds":
+            continue
+        if not isinstance(key, str) or not key or "/" in key:
+            raise ValueError(f"timeseries keys must be non-empty str without '/', got {key!r}")
+        if key in _TIMESERIES_DIMENSIONS:
+            raise ValueError(
+                f"timeseries key {key!r} is reserved for a dimension; "
+                f"reserved: {list(_TIMESERIES_DIMENSIONS)}"
+            )
+        name = f"timeseries[{key!r}]"
+        if key in TIMESERIES_LAYOUT:
+            dims, dtype, _, _ = TIMESERIES_LAYOUT[key]
+            array = _as_real_array(value, name, dtype)
+            sizes = {
+                "sample": n_samples,
+                "species": n_species,
+                "side": 2,
+                "kind": len(event_kinds or ()),
+            }
+            _check_shape(array, tuple(sizes[d] for d in dims), name, f"[{', '.join(dims)}]")
+        else:
+            array = np.asarray(value)
+            if array.dtype.kind not in "biuf":
+                raise ValueError(f"{name} must be a numeric or bool array, got {array.dtype}")
+            if array.ndim == 0 or array.shape[0] != n_samples:
+                raise ValueError(
+                    f"{name} must have the sample axis first, length {n_samples}, "
+                    f"got shape {array.shape}"
+                )
+        out[key] = array
+    return out, event_kinds
+
+
+def _prepare_final(
+    final: Mapping[str, Any], n_discs: int, n_species: int
+) -> tuple[dict[str, np.ndarray], float]:
+    missing = sorted((set(FINAL_LAYOUT) | {"t"}) - set(final))
+    if missing:
+        raise ValueError(
+            f"final is missing {missing}; it needs {sorted(FINAL_LAYOUT)} and 't' "
+            "(simulated time of the final state)"
+        )
+    final_time = float(np.asarray(final["t"]))
+    out: dict[str, np.ndarray] = {}
+    for key, value in final.items():
+        if key == "t":
+            continue
+        name = f"final[{key!r}]"
+        if key in FINAL_LAYOUT:
+            array = _as_real_array(value, name, FINAL_LAYOUT[key][0])
+        else:
+            array = np.asarray(value)
+            if array.dtype.kind not in "biuf":
+                raise ValueError(f"{name} must be a numeric or bool array, got {array.dtype}")
+        _check_shape(array, (n_discs,), name, "[N]")
+        out[key] = array
+    species = out["species"]
+    if species.size and (species.min() < 0 or species.max() >= n_species):
+        raise ValueError(
+            f"final['species'] must be species indices in [0, {n_species}), "
+            f"got values in [{species.min()}, {species.max()}]"
+        )
+    return out, final_time
+
+
+def _prepare_snapshots(snapshots: Mapping[str, Any], n_discs: int) -> dict[str, np.ndarray]:
+    missing = sorted(set(SNAPSHOT_LAYOUT) - set(snapshots))
+    if missing:
+        raise ValueError(f"snapshots is missing {missing}; it needs {sorted(SNAPSHOT_LAYOUT)}")
+    t = _as_real_array(snapshots["t"], "snapshots['t']", np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"snapshots['t'] must be 1-D [frames], got shape {t.shape}")
+    out = {"t": t}
+    for key, value in snapshots.items():
+        if key == "t":
+            continue
+        if not isinstance(key, str) or not key or "/" in key or key in ("frame", "disc"):
+            raise ValueError(f"bad snapshots key {key!r}")
+        name = f"snapshots[{key!r}]"
+        if key in SNAPSHOT_LAYOUT:
+            array = _as_real_array(value, name, np.float64)
+        else:
+            array = np.asarray(value)
+            if array.dtype.kind not in "biuf":
+                raise ValueError(f"{name} must be a numeric or bool array, got {array.dtype}")
+        _check_shape(array, (t.shape[0], n_discs), name, "[frames, N]")
+        out[key] = array
+    return out
+
+
+def _prepare_checkpoint(checkpoint: Mapping[str, Any]) -> dict[str, np.ndarray]:
+    out = {}
+    for key, value in checkpoint.items():
+        if not isinstance(key, str) or not key or "/" in key or key == ".":
+            raise ValueError(f"checkpoint keys must be non-empty str without '/', got {key!r}")
+        array = np.asarray(value)
+        if array.dtype.hasobject:
+            raise ValueError(f"checkpoint[{key!r}] must be a plain array, got dtype object")
+        out[key] = array
+    return out
+
+
+def _pure_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
+    """A netCDF-4 dimension without a coordinate variable (no data is written)."""
+    dataset = group.create_dataset(name, shape=(size,), dtype="f4")
+    dataset.make_scale(f"{_PURE_DIMENSION}{size:10d}")
+    return dataset
+
+
+def _label_dimension(
+    group: h5py.Group, name: str, labels: list[str], description: str
+) -> h5py.Dataset:
+    dataset = group.create_dataset(
+        name, data=np.array(labels, dtype=object), dtype=h5py.string_dtype("utf-8")
+    )
+    dataset.make_scale(name)
+    dataset.attrs["description"] = description
+    return dataset
+
+
+def _attach(dataset: h5py.Dataset, scales: list[h5py.Dataset]) -> None:
+    for axis, scale in enumerate(scales):
+        dataset.dims[axis].attach_scale(scale)
+
+
+def _write_timeseries(
+    f: h5py.File,
+    series: dict[str, np.ndarray],
+    event_kinds: list[str] | None,
+    config: SimulationConfig,
+) -> None:
+    group = f.create_group("timeseries")
+    group.attrs["description"] = "observables sampled every sample_interval of simulated time"
+    n_samples = series["t"].shape[0]
+    scales = {
+        "sample": _pure_dimension(group, "sample", n_samples),
+        "species": _label_dimension(
+            group, "species", [s.name for s in config.species], "species names"
+        ),
+        "side": _label_dimension(
+            group, "side", list(SIDES), "box: L = left (x < W/2), R = right (x > W/2)"
+        ),
+    }
+    if event_kinds is not None:
+        scales["kind"] = _label_dimension(group, "kind", event_kinds, "event kinds")
+    for key, array in series.items():
+        dataset = group.create_dataset(key, data=array)
+        if key in TIMESERIES_LAYOUT:
+            dims, _, units, description = TIMESERIES_LAYOUT[key]
+            dataset.attrs["units"] = units
+            dataset.attrs["description"] = description
+        else:
+            dims = ("sample",) + tuple(
+                _extra_dimension(group, scales, f"{key}_dim{axis}", size)
+                for axis, size in enumerate(array.shape[1:], start=1)
+            )
+        _attach(dataset, [scales[d] for d in dims])
+        if key != "t":
+            dataset.attrs["coordinates"] = "t"
+        if key == "events":
+            dataset.attrs["kinds"] = json.dumps(event_kinds)
+
+
+def _extra_dimension(group: h5py.Group, scales: dict, name: str, size: int) -> str:
+    scales[name] = _pure_dimension(group, name, size)
+    return name
+
+
+def _write_snapshots(f: h5py.File, snapshots: dict[str, np.ndarray]) -> None:
+    group = f.create_group("snapshots")
+    group.attrs["description"] = "full states every snapshot_interval of simulated time"
+    n_frames, n_discs = snapshots["x"].shape
+    frame = _pure_dimension(group, "frame", n_frames)
+    disc = _pure_dimension(group, "disc", n_discs)
+    for key, array in snapshots.items():
+        dataset = group.create_dataset(key, data=array)
+        if key == "t":
+            _attach(dataset, [frame])
+        else:
+            _attach(dataset, [frame, disc])
+            dataset.attrs["coordinates"] = "t"
+        if key in SNAPSHOT_LAYOUT:
+            dataset.attrs["units"], dataset.attrs["description"] = SNAPSHOT_LAYOUT[key]
+
+
+def _write_final(f: h5py.File, final: dict[str, np.ndarray], final_time: float) -> None:
+    group = f.create_group("final")
+    group.attrs["t"] = final_time
+    group.attrs["description"] = "state of every disc at simulated time t (attribute)"
+    disc = _pure_dimension(group, "disc", final["x"].shape[0])
+    for key, array in final.items():
+        dataset = group.create_dataset(key, data=array)
+        _attach(dataset, [disc])
+        if key in FINAL_LAYOUT:
+            _, dataset.attrs["units"], dataset.attrs["description"] = FINAL_LAYOUT[key]
+
+
+def _write_checkpoint(
+    f: h5py.File, checkpoint: dict[str, np.ndarray], meta_json: str | None
+) -> None:
+    group = f.create_group("checkpoint")
+    group.attrs["description"] = "engine state to resume the run (opaque, stored bit for bit)"
+    group.attrs["meta"] = meta_json if meta_json is not None else "{}"
+    for key, array in checkpoint.items():
+        # No filters, no chunking: the bytes on disk are the array's bytes.
+        group.create_dataset(key, data=array)
+
+
+# ---------------------------------------------------------------------------- reading
+
+
+def _decode(value: Any) -> Any:
+    if isinstance(value, bytes):
+        return value.decode("utf-8")
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    return value
+
+
+def _open(path: Path) -> h5py.File:
+    """Open a run file for reading, raising FileFormatError for anything wrong."""
+    if not path.exists():
+        raise FileFormatError(f"run file '{path}' does not exist")
+    if path.is_dir():
+        raise FileFormatError(f"run file '{path}' is a directory, not an HDF5 file")
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise FileFormatError(
+            f"run file '{path}' is not a readable HDF5 file (corrupt or truncated?): {exc}"
+        ) from exc
+    try:
+        _check_format(f, path)
+    except BaseException:
+        f.close()
+        raise
+    return f
+
+
+def _check_format(f: h5py.File, path: Path) -> None:
+    fmt = _decode(f.attrs.get("format"))
+    if fmt != FORMAT:
+        found = "no 'format' attribute" if fmt is None else f"format {fmt!r}"
+        raise FileFormatError(
+            f"'{path}' is an HDF5 file but not a granular_clock run file "
+            f"({found}; expected {FORMAT!r})"
+        )
+    version = _decode(f.attrs.get("format_version"))
+    if isinstance(version, bool) or not isinstance(version, int):
+        raise FileFormatError(f"run file '{path}' has a bad format_version {version!r}")
+    if version > FORMAT_VERSION:
+        raise FileFormatError(
+            f"run file '{path}' has format_version {version}, newer than this "
+            f"granular_clock {__version__} reads (up to {FORMAT_VERSION}); upgrade the package"
+        )
+
+
+def _read_group(group: h5py.Group, skip: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+    out = {}
+    for key, item in group.items():
+        if key in skip or not isinstance(item, h5py.Dataset):
+            continue
+        out[key] = item[()]
+    return out
+
+
+def read_run(path: str | Path, *, load_checkpoint: bool = False) -> RunData:
+    """Read a run file written by :func:`write_run`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The run file.
+    load_checkpoint : bool
+        Also load the checkpoint arrays (needed to resume; can be large).
+
+    Returns
+    -------
+    RunData
+
+    Raises
+    ------
+    FileFormatError
+        If the file is missing, not HDF5, corrupt or truncated, not a run file,
+        of a newer format version, or lacks a checkpoint while
+        ``load_checkpoint=True``.  The message names the path and the problem.
+    """
+    path = Path(path)
+    f = _open(path)
+    try:
+        with f:
+            return _read_open_run(f, path, load_checkpoint)
+    except FileFormatError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+        raise FileFormatError(f"run file '{path}' is damaged or incomplete: {exc}") from exc
+
+
+def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
+    for group in ("timeseries", "final"):
+        if group not in f:
+            raise FileFormatError(f"run file '{path}' has no '{group}' group")
+    attrs = {key: _decode(value) for key, value in f.attrs.items()}
+    try:
+        config = SimulationConfig.from_json(attrs["config"])
+    except (KeyError, ValueError, TypeError) as exc:  # UserInputError is a ValueError
+        raise FileFormatError(f"run file '{path}' has a bad 'config' attribute: {exc}") from exc
+
+    timeseries: dict[str, Any] = _read_group(f["timeseries"], skip=_TIMESERIES_DIMENSIONS)
+    if "t" not in timeseries:
+        raise FileFormatError(f"run file '{path}' has no 'timeseries/t' dataset")
+    for key in list(timeseries):
+        if _is_extra_dimension(f["timeseries"][key]):
+            del timeseries[key]
+    if "events" in timeseries:
+        timeseries["event_kinds"] = json.loads(_decode(f["timeseries/events"].attrs["kinds"]))
+
+    snapshots = None
+    if "snapshots" in f:
+        snapshots = _read_group(f["snapshots"], skip=("frame", "disc"))
+
+    final: dict[str, Any] = _read_group(f["final"], skip=("disc",))
+    missing = sorted(set(FINAL_LAYOUT) - set(final))
+    if missing:
+        raise FileFormatError(f"run file '{path}' lacks final datasets {missing}")
+    final["t"] = np.float64(f["final"].attrs["t"])
+
+    checkpoint = checkpoint_meta = None
+    if "checkpoint" in f:
+        checkpoint_meta = json.loads(_decode(f["checkpoint"].attrs.get("meta", "{}")))
+        if load_checkpoint:
+            checkpoint = _read_group(f["checkpoint"])
+    elif load_checkpoint:
+        raise FileFormatError(
+            f"run file '{path}' has no checkpoint to resume from "
+            f"(complete={bool(attrs.get('complete'))})"
+        )
+
+    json_names = json.loads(attrs.get("json_attrs", "[]"))
+    config_keys = set(config.to_dict())
+    other = {}
+    for key, value in attrs.items():
+        if key in config_keys or (key in _RESERVED_ROOT_ATTRS and key not in ("created", "units")):
+            continue
+        other[key] = json.loads(value) if key in json_names or key == "units" else value
+
+    return RunData(
+        path=path,
+        config=config,
+        package_version=str(attrs.get("package_version", "")),
+        complete=bool(attrs.get("complete", False)),
+        species_names=json.loads(attrs["species_names"]),
+        timeseries=timeseries,
+        snapshots=snapshots,
+        final=final,
+        checkpoint=checkpoint,
+        checkpoint_meta=checkpoint_meta,
+        attrs=other,
+    )
+
+
+def _is_extra_dimension(dataset: h5py.Dataset) -> bool:
+    name = _decode(dataset.attrs.get("NAME", b""))
+    return dataset.attrs.get("CLASS") == b"DIMENSION_SCALE" and str(name).startswith(
+        _PURE_DIMENSION
+    )
+
+
+def read_root_attrs(path: str | Path) -> dict[str, Any]:
+    """Root attributes of a run file (cheap: no arrays read), decoded to Python types."""
+    path = Path(path)
+    f = _open(path)
+    with f:
+        return {key: _decode(value) for key, value in f.attrs.items()}
+
+
+def open_timeseries(path: str | Path) -> xarray.Dataset:
+    """The ``/timeseries`` group as an in-memory :class:`xarray.Dataset`.
+
+    Dimensions: ``sample``, ``species`` (coordinate: species names), ``side``
+    (coordinate ``["L", "R"]``) and ``kind`` (event kind names); ``t`` is a
+    coordinate along ``sample``.  The root attributes of the file (format,
+    package version, config JSON, ``complete`` as 0/1, ...) are the dataset's
+    attributes.  The data is loaded and the file closed.
+
+    Parameters
+    ----------
+    path : str or Path
+        A run file.
+
+    Raises
+    ------
+    FileFormatError
+        As :func:`read_run`.
+    """
+    import xarray
+
+    path = Path(path)
+    root = read_root_attrs(path)
+    try:
+        with xarray.open_dataset(
+            path, group="timeseries", engine="h5netcdf", phony_dims="access"
+        ) as dataset:
+            dataset = dataset.load()
+    except (OSError, KeyError, ValueError) as exc:
+        raise FileFormatError(f"run file '{path}': cannot open /timeseries: {exc}") from exc
+    if "t" in dataset.data_vars:
+        dataset = dataset.set_coords("t")
+    for key, value in root.items():
+        if isinstance(value, bool):
+            value = int(value)  # netCDF attributes cannot be bool
+        dataset.attrs[key] = value
+    return dataset
