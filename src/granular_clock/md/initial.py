@@ -1,0 +1,112 @@
+"""Initial placement of discs: never overlapping, with a clear error when they do
+not fit."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from granular_clock.errors import UserInputError
+
+
+class _Grid:
+    """Hash grid for overlap checks during placement (cell side = largest diameter)."""
+
+    def __init__(self, W: float, H: float, cell: float) -> None:
+        self.cell = cell
+        self.nx = max(1, int(W / cell) + 1)
+        self.ny = max(1, int(H / cell) + 1)
+        self.members: dict[tuple[int, int], list[int]] = {}
+
+    def key(self, x: float, y: float) -> tuple[int, int]:
+        return int(x / self.cell), int(y / self.cell)
+
+    def add(self, i: int, x: float, y: float) -> None:
+        self.members.setdefault(self.key(x, y), []).append(i)
+
+    def near(self, x: float, y: float):
+        kx, ky = self.key(x, y)
+        for ix in range(kx - 1, kx + 2):
+            for iy in range(ky - 1, ky + 2):
+                yield from self.members.get((ix, iy), ())
+
+
+def place_discs(
+    radius: np.ndarray,
+    regions: list[tuple[float, float, float, float]],
+    W: float,
+    H: float,
+    wall_h: float,
+    rng: np.random.Generator,
+    max_attempts: int = 20000,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Random sequential placement, biggest discs first.
+
+    Parameters
+    ----------
+    radius : ndarray, shape [N]
+        Disc radii.
+    regions : list of (x0, x1, y0, y1), length N
+        Box in which each disc's *whole* area must lie.
+    W, H, wall_h : float
+        Box size and partition height (discs never overlap the partition).
+    rng : numpy Generator
+
+    Returns
+    -------
+    x, y : ndarray, shape [N]
+
+    Raises
+    ------
+    UserInputError
+        When a disc finds no free place after ``max_attempts`` tries.
+    """
+    n = radius.shape[0]
+    x = np.full(n, np.nan)
+    y = np.full(n, np.nan)
+    grid = _Grid(W, H, 2.0 * float(radius.max()))
+    order = np.argsort(-radius, kind="stable")
+    half = 0.5 * W
+    for placed, i in enumerate(order):
+        r = float(radius[i])
+        x0, x1, y0, y1 = regions[i]
+        lo_x, hi_x, lo_y, hi_y = x0 + r, x1 - r, y0 + r, y1 - r
+        if lo_x > hi_x or lo_y > hi_y:
+            raise UserInputError(
+                f"a disc of diameter {2 * r} does not fit in its region "
+                f"x in [{x0}, {x1}], y in [{y0}, {y1}]"
+            )
+        for _ in range(max_attempts):
+            xi = rng.uniform(lo_x, hi_x)
+            yi = rng.uniform(lo_y, hi_y)
+            # the partition segment x = W/2, 0 <= y <= wall_h
+            if wall_h > 0:
+                dy = max(yi - wall_h, 0.0)
+                if math.hypot(xi - half, dy) < r:
+                    continue
+            ok = True
+            for j in grid.near(xi, yi):
+                if (xi - x[j]) ** 2 + (yi - y[j]) ** 2 < (r + radius[j]) ** 2:
+                    ok = False
+                    break
+            if ok:
+                x[i] = xi
+                y[i] = yi
+                grid.add(int(i), xi, yi)
+                break
+        else:
+            raise UserInputError(
+                f"could not place disc {placed + 1} of {n} (diameter {2 * r}) without "
+                f"overlap after {max_attempts} tries: the discs do not fit; use a larger "
+                f"box (W, H) or fewer/smaller discs"
+            )
+    return x, y
+
+
+def maxwell_velocities(
+    mass: np.ndarray, temperature: float, rng: np.random.Generator
+) -> tuple[np.ndarray, np.ndarray]:
+    """Maxwellian velocities at ``temperature``, shape [N] each."""
+    scale = np.sqrt(temperature / mass)
+    return scale * rng.standard_normal(mass.shape[0]), scale * rng.standard_normal(mass.shape[0])

@@ -1,0 +1,58 @@
+"""Disc--disc contact prediction and the inelastic collision rule.
+
+Two discs feel the same gravity, so their relative motion is a straight line and
+the contact time is the earlier root of ``|dr + dv tau| = sigma``, computed in the
+cancellation-safe form ``tau = c / (-b + sqrt(b^2 - a c))``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+INF = math.inf
+
+
+@numba.njit(cache=True)
+def pair_contact_time(dx, dy, dvx, dvy, sigma):
+    """Time until discs at separation ``(dx, dy)`` with relative velocity ``(dvx, dvy)``
+    come within ``sigma`` (sum of radii); ``inf`` if never.
+
+    A pair found slightly overlapping (round-off) and approaching collides now
+    (``0``); one separating is left alone.
+    """
+    b = dx * dvx + dy * dvy
+    if b >= 0.0:
+        return INF
+    c = dx * dx + dy * dy - sigma * sigma
+    if c <= 0.0:
+        return 0.0
+    a = dvx * dvx + dvy * dvy
+    disc = b * b - a * c
+    if disc <= 0.0:
+        return INF
+    return c / (-b + math.sqrt(disc))
+
+
+@numba.njit(cache=True)
+def collide_pair(vx, vy, mass, i, j, ex, ey, restitution):
+    """Apply the smooth inelastic collision rule to discs ``i`` and ``j`` in place.
+
+    ``(ex, ey)`` is the unit vector from ``j`` to ``i``.  With equal masses this is
+    the paper's eq. (1): ``v_i' = v_i - (1+alpha)/2 (eps.v_ij) eps``.  For unequal
+    masses the momentum-conserving generalisation is used.  Returns the normal
+    relative velocity ``eps.v_ij`` before the collision (negative when approaching);
+    nothing changes if it is not negative.
+    """
+    vn = (vx[i] - vx[j]) * ex + (vy[i] - vy[j]) * ey
+    if vn >= 0.0:
+        return vn
+    mi = mass[i]
+    mj = mass[j]
+    impulse = (1.0 + restitution) * vn / (mi + mj)
+    vx[i] -= impulse * mj * ex
+    vy[i] -= impulse * mj * ey
+    vx[j] += impulse * mi * ex
+    vy[j] += impulse * mi * ey
+    return vn

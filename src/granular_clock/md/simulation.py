@@ -1,0 +1,238 @@
+"""The Python front of the engine: :class:`Simulation`.
+
+It owns validation, the static description of the system (radii, masses, cells)
+and the dynamic state arrays, and calls the compiled loop of
+:mod:`granular_clock.md.engine`.  A notebook uses it directly::
+
+    sim = Simulation(SimulationConfig(gamma=0.58))
+    sim.advance(100.0)
+    sim.observe()["n_left"]
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from granular_clock.config import SimulationConfig
+from granular_clock.errors import FileFormatError
+from granular_clock.md import engine
+from granular_clock.md.cells import build_levels
+from granular_clock.md.initial import maxwell_velocities, place_discs
+from granular_clock.md.queue import new_tree, tree_size
+from granular_clock.md.rng import seed_state
+from granular_clock.md.state import DYNAMIC_ARRAYS, empty_state
+
+EVENT_KINDS = engine.EVENT_KINDS
+
+
+class Simulation:
+    """An event-driven run of inelastic hard discs in the partitioned box.
+
+    Parameters
+    ----------
+    config : SimulationConfig
+        The system and run parameters.
+    state : dict of ndarray, optional
+        Dynamic arrays of a saved state (a checkpoint); by default the initial
+        state of ``config.initial`` is built from ``config.seed``.
+
+    Notes
+    -----
+    Discs are numbered by species: the ``config.species[0].count`` first are
+    species 0, and so on.
+    """
+
+    def __init__(self, config: SimulationConfig, *, state: dict[str, np.ndarray] | None = None):
+        self.config = config
+        counts = [s.count for s in config.species]
+        self.species = np.repeat(np.arange(len(counts), dtype=np.int32), counts)
+        diam = np.array([s.diameter for s in config.species])
+        self.diameter = diam[self.species]
+        self.radius = 0.5 * self.diameter
+        self.mass = np.array([s.mass for s in config.species])[self.species]
+        self.n = int(self.species.shape[0])
+        self.n_species = len(counts)
+        levels = build_levels(config.W, config.H, diam)
+        self.levels = levels
+        self.fp = np.zeros(engine.N_FLOAT_PARAMS)
+        self.fp[engine.P_W] = config.W
+        self.fp[engine.P_H] = config.H
+        self.fp[engine.P_WALL_H] = config.wall_height
+        self.fp[engine.P_G] = config.g
+        self.fp[engine.P_TG] = config.T_G
+        self.fp[engine.P_ALPHA] = config.alpha
+        self.fp[engine.P_TC] = config.t_c
+        self.fp[engine.P_C0] = levels["c0"]
+        self.fp[engine.P_THERMAL] = 1.0 if config.floor == "thermal" else 0.0
+        self.grid_n = np.array([levels["nx"], levels["ny"]], dtype=np.int32)
+        self._static = (
+            self.fp,
+            self.grid_n,
+            levels["level_mult"],
+            levels["level_nx"],
+            levels["level_ny"],
+            levels["level_off"],
+            levels["reach_k"],
+        )
+        if state is None:
+            self.state = self._initial_state()
+        else:
+            self.state = self._checked_state(state)
+
+    # -- construction ----------------------------------------------------------------
+    def _initial_state(self) -> dict[str, np.ndarray]:
+        cfg = self.config
+        rng = np.random.default_rng(cfg.seed)
+        half = 0.5 * cfg.W
+        if cfg.initial == "segregated":
+            # the paper's Fig. 1a: species 0 in box L, the others in box R
+            regions = [
+                (0.0, half, 0.0, cfg.H) if s == 0 else (half, cfg.W, 0.0, cfg.H)
+                for s in self.species
+            ]
+        else:
+            regions = [(0.0, cfg.W, 0.0, cfg.H)] * self.n
+        x, y = place_discs(self.radius, regions, cfg.W, cfg.H, cfg.wall_height, rng)
+        t0 = cfg.initial_velocity_temperature or cfg.T_G
+        vx, vy = maxwell_velocities(self.mass, t0, rng)
+        state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
+        state["x"][:] = x
+        state["y"][:] = y
+        state["vx"][:] = vx
+        state["vy"][:] = vy
+        state["tree"] = new_tree(self.n)
+        state["rng"] = seed_state(cfg.seed, stream=1)
+        s = state
+        engine.initialise(
+            0.0, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.radius, self.species,
+            s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"], s["heads"],
+            s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["tree"],
+            *self._static,
+        )
+        return state
+
+    def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        expected = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
+        out = {}
+        for name, dtype in DYNAMIC_ARRAYS.items():
+            if name not in state:
+                raise FileFormatError(f"saved state lacks the array {name!r}")
+            arr = np.asarray(state[name])
+            if arr.dtype != np.dtype(dtype) or arr.shape != expected[name].shape:
+                raise FileFormatError(
+                    f"saved state array {name!r} has dtype {arr.dtype} and shape {arr.shape}, "
+                    f"expected {np.dtype(dtype)} and {expected[name].shape}: it belongs to "
+                    "another system"
+                )
+            out[name] = np.array(arr, copy=True)
+        return out
+
+    # -- running -----------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        """Current simulated time."""
+        return float(self.state["clock"][0])
+
+    @property
+    def collisions(self) -> int:
+        """Disc--disc collisions so far."""
+        return int(self.state["counts"][0])
+
+    @property
+    def event_counts(self) -> dict[str, int]:
+        """Events so far by kind (see :data:`EVENT_KINDS`)."""
+        return {k: int(v) for k, v in zip(EVENT_KINDS, self.state["counts"], strict=True)}
+
+    def advance(self, t_stop: float, max_collisions: int | None = None) -> bool:
+        """Run until time ``t_stop`` or until ``max_collisions`` disc--disc collisions in
+        total (not counting from now).  Returns ``True`` if the collision budget
+        stopped it."""
+        if t_stop < self.time:
+            raise ValueError(f"t_stop must be >= the current time {self.time}, got {t_stop}")
+        limit = np.iinfo(np.int64).max if max_collisions is None else int(max_collisions)
+        s = self.state
+        status = engine.run_events(
+            float(t_stop), limit,
+            s["x"], s["y"], s["vx"], s["vy"], s["t_local"], s["t_last"], self.radius,
+            self.mass, self.species, s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"],
+            s["heads"], s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["tree"],
+            s["rng"], s["counts"], s["clock"], *self._static,
+        )
+        return status == 1
+
+    # -- measuring ---------------------------------------------------------------------
+    def observe(self) -> dict[str, np.ndarray]:
+        """Observables now: ``n_left`` [S], ``temperature`` [S], ``mean_height`` [S, 2]."""
+        n_left = np.zeros(self.n_species)
+        temperature = np.zeros(self.n_species)
+        mean_height = np.zeros((self.n_species, 2))
+        s = self.state
+        engine.observe(
+            self.time, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.mass, self.species,
+            self.n_species, 0.5 * self.config.W, self.config.g, n_left, temperature, mean_height,
+        )
+        return {"n_left": n_left, "temperature": temperature, "mean_height": mean_height}
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Positions and velocities of all discs now, shape [N] each."""
+        out = {k: np.empty(self.n) for k in ("x", "y", "vx", "vy")}
+        s = self.state
+        engine.positions_at(
+            self.time, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.config.g,
+            out["x"], out["y"], out["vx"], out["vy"],
+        )
+        return out
+
+    def final_arrays(self) -> dict[str, np.ndarray]:
+        """The ``final`` group of a run file: snapshot plus diameter, mass, species."""
+        out = self.snapshot()
+        out["diameter"] = self.diameter.copy()
+        out["mass"] = self.mass.copy()
+        out["species"] = self.species.copy()
+        return out
+
+    def energy(self) -> dict[str, float]:
+        """Kinetic and potential (``m g y``) energy now."""
+        snap = self.snapshot()
+        kinetic = 0.5 * float(np.sum(self.mass * (snap["vx"] ** 2 + snap["vy"] ** 2)))
+        potential = float(np.sum(self.mass * self.config.g * snap["y"]))
+        return {"kinetic": kinetic, "potential": potential, "total": kinetic + potential}
+
+    def geometry_violations(self) -> dict[str, Any]:
+        """Worst violations of the hard-core constraints now, in units of ``sigma1``.
+
+        ``overlap``: largest ``(r_i + r_j) - |r_ij|`` over pairs (<= 0 if none);
+        ``outside``: largest distance a disc pokes out of the box;
+        ``partition``: largest overlap of a disc with the partition segment.
+        """
+        snap = self.snapshot()
+        x, y, r = snap["x"], snap["y"], self.radius
+        cfg = self.config
+        outside = float(np.max(np.concatenate([r - x, x + r - cfg.W, r - y, y + r - cfg.H])))
+        dy = np.maximum(y - cfg.wall_height, 0.0)
+        dist = np.hypot(x - 0.5 * cfg.W, dy)
+        partition = float(np.max(r - dist)) if cfg.wall_height > 0 else -math.inf
+        overlap = _max_overlap(x, y, r)
+        return {"overlap": overlap, "outside": outside, "partition": partition}
+
+    def state_dict(self) -> dict[str, np.ndarray]:
+        """Copies of the dynamic arrays (a checkpoint)."""
+        return {k: v.copy() for k, v in self.state.items()}
+
+
+def _max_overlap(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
+    """Largest pair overlap, by a sort-and-sweep in x (O(N log N) for our densities)."""
+    order = np.argsort(x)
+    xs, ys, rs = x[order], y[order], r[order]
+    reach = 2.0 * float(rs.max())
+    worst = -math.inf
+    n = xs.shape[0]
+    for k in range(n):
+        hi = np.searchsorted(xs, xs[k] + reach, side="right")
+        if hi > k + 1:
+            d = np.hypot(xs[k + 1 : hi] - xs[k], ys[k + 1 : hi] - ys[k])
+            worst = max(worst, float(np.max(rs[k] + rs[k + 1 : hi] - d)))
+    return worst
