@@ -1,0 +1,59 @@
+"""The time series open in xarray with named dimensions and coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from granular_clock.io import open_timeseries, write_run
+
+
+def test_plain_xarray_gives_named_dimensions(run_file, run_kwargs, event_kinds):
+    series = run_kwargs["timeseries"]
+    with xr.open_dataset(run_file, group="timeseries", engine="h5netcdf") as ds:
+        assert ds["n_left"].dims == ("sample", "species")
+        assert ds["temperature"].dims == ("sample", "species")
+        assert ds["mean_height"].dims == ("sample", "species", "side")
+        assert ds["collisions"].dims == ("sample",)
+        assert ds["events"].dims == ("sample", "kind")
+        assert "t" in ds.coords and ds["t"].dims == ("sample",)
+        assert list(ds["species"].values) == ["small", "big"]
+        assert list(ds["side"].values) == ["L", "R"]
+        assert list(ds["kind"].values) == event_kinds
+        np.testing.assert_array_equal(ds["t"].values, series["t"])
+        np.testing.assert_array_equal(ds["mean_height"].values, series["mean_height"])
+        np.testing.assert_array_equal(ds["events"].values, series["events"])
+        assert ds["t"].attrs["units"] == "sqrt(sigma1/g)"
+
+
+def test_open_timeseries_selects_by_label(run_file, run_kwargs):
+    series = run_kwargs["timeseries"]
+    ds = open_timeseries(run_file)
+    np.testing.assert_array_equal(
+        ds["mean_height"].sel(species="big", side="R").values, series["mean_height"][:, 1, 1]
+    )
+    np.testing.assert_array_equal(ds["events"].sel(kind="floor").values, series["events"][:, 1])
+    assert ds["collisions"].dtype == np.int64
+    assert ds.attrs["format"] == "granular_clock.run"
+    assert ds.attrs["complete"] == 0
+    assert ds.attrs["gamma"] == run_kwargs["config"].gamma
+
+
+def test_snapshots_and_final_open_too(run_file, run_kwargs):
+    with xr.open_dataset(run_file, group="snapshots", engine="h5netcdf") as ds:
+        assert ds["x"].dims == ("frame", "disc")
+        assert "t" in ds.coords
+        np.testing.assert_array_equal(ds["vy"].values, run_kwargs["snapshots"]["vy"])
+    with xr.open_dataset(run_file, group="final", engine="h5netcdf") as ds:
+        assert ds["species"].dims == ("disc",)
+        np.testing.assert_array_equal(ds["x"].values, run_kwargs["final"]["x"])
+
+
+def test_extra_series_and_empty_runs_open(tmp_path, small_config, make_run_data):
+    kwargs = make_run_data(small_config, n_samples=0, n_frames=0)
+    kwargs["timeseries"]["profile"] = np.zeros((0, 3))
+    path = tmp_path / "run.h5"
+    write_run(path, **kwargs)
+    ds = open_timeseries(path)
+    assert ds.sizes["sample"] == 0
+    assert ds["profile"].dims == ("sample", "profile_dim1")
