@@ -62,7 +62,12 @@ def make_run_data(
         "checkpoint": checkpoint,
         "checkpoint_meta": {"wall_seconds": 61.5, "n_events": 10**12, "note": "π"},
         "complete": False,
-        "extra_attrs": {"host_note": "test", "seeds": [1, 2, 3], "elapsed": 3.5},
+        "extra_attrs": {
+            "host_note": "test",
+            "seeds": [1, 2, 3],
+            "elapsed": 3.5,
+            "box": np.array([[0.0, 1.5]]),
+        },
     }
 
 

@@ -47,7 +47,8 @@ def test_round_trip_restores_every_group(run_file, run_kwargs, small_config, eve
     assert run.final["t"] == final["t"]
 
     assert run.checkpoint_meta == run_kwargs["checkpoint_meta"]
-    assert set(run.attrs) == {"created", "units", "host_note", "seeds", "elapsed"}
+    assert set(run.attrs) == {"created", "units", "host_note", "seeds", "elapsed", "box"}
+    assert run.attrs["box"] == [[0.0, 1.5]]
     assert run.attrs["seeds"] == [1, 2, 3]
     assert run.attrs["elapsed"] == 3.5
     assert run.attrs["units"]["time"] == "sqrt(sigma1/g)"

@@ -303,6 +303,8 @@ def _prepare_root_attrs(
         elif isinstance(value, int | float | np.integer | np.floating):
             attrs[key] = value
         else:
+            if isinstance(value, np.ndarray):
+                value = value.tolist()
             attrs[key] = _to_json(value, f"extra attribute {key!r}")
             json_names.append(key)
     return attrs, json_names
