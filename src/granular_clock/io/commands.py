@@ -83,7 +83,7 @@ def run_summary(path: str | Path) -> dict[str, Any]:
 def _format_number(value: float | None) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
-    return f"{value:g}"
+    return f"{value:.10g}"
 
 
 def info_command(args: argparse.Namespace) -> int:
