@@ -1,0 +1,353 @@
+"""Power spectrum as the Fourier transform of the autocorrelation (PHYSICS.md §3).
+
+:class:`Spectrum` follows the freud pattern: configure in ``__init__``,
+``compute(t, signal)`` returns ``self``, results are read-only properties that
+refuse to be read before ``compute``, ``plot(ax=None)`` draws the result.
+
+Estimator (Blackman--Tukey)
+---------------------------
+With ``x`` the signal minus its mean, sampled every ``dt``, and ``C(k)`` its biased
+autocovariance (:func:`~granular_clock.analysis.correlation.autocovariance`),
+
+    S(f) = dt * sum_{|k| <= M} w(k) C(k) exp(-2 pi i f k dt),
+    w(k) = (1 + cos(pi k / M)) / 2              (Hann lag window),
+
+and the one-sided power is ``P(f) = 2 S(f)`` for ``f > 0`` (``P(0) = S(0)``), so
+that ``int_0^{1/(2 dt)} P df = var(x)``.  Without a lag window (``M = n - 1``) this
+is the periodogram, whose relative error is 100 % whatever the record length; the
+window trades frequency resolution ``~ 2 / (M dt)`` for a relative error of
+about ``sqrt(0.75 M / n)`` (Blackman & Tukey).  The default ``M = n / 3``
+resolves the peak of a clock that wanders by 20-30 % (its width is
+``~ 0.25 f0``) once the record holds ten cycles or more.  The transform is
+zero-padded ``oversample`` times so that the peak can be located between bins.
+
+Peak
+----
+The main peak is the highest local maximum of ``P`` at ``f > 0``; its frequency and
+height are refined by a parabola through the three grid points around it.  A
+spectrum without a local maximum (a monotonically falling, red spectrum) has no
+peak: ``peak_frequency`` is NaN.  ``quality_factor = f0 / FWHM``;
+``peak_to_background = P(f0) / median(P)`` over ``0 < f <= 1/(2 dt)``.
+Satellite peaks: the other local maxima within ``satellite_window * f0`` of ``f0``
+whose height is at least ``satellite_min_ratio`` of the main peak.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from granular_clock.analysis.correlation import autocovariance
+from granular_clock.analysis.signals import as_signal
+from granular_clock.errors import UserInputError
+
+
+class NotComputedError(RuntimeError):
+    """A result of an analysis object was read before ``compute`` was called."""
+
+
+@dataclass(frozen=True)
+class SpectralPeak:
+    """A local maximum of a power spectrum.
+
+    Attributes
+    ----------
+    frequency : float
+        In ``1 / sqrt(sigma1/g)``.
+    power : float
+        One-sided power spectral density at the maximum.
+    relative_power : float
+        ``power`` over the main peak's power.
+    """
+
+    frequency: float
+    power: float
+    relative_power: float
+
+
+def lag_window(max_lag: int) -> NDArray[np.float64]:
+    """Hann lag window ``w(k) = (1 + cos(pi k / M)) / 2`` for ``k = 0 .. M``."""
+    if max_lag == 0:
+        return np.ones(1)
+    k = np.arange(max_lag + 1)
+    return 0.5 * (1.0 + np.cos(np.pi * k / max_lag))
+
+
+def _parabolic(values: NDArray[np.float64], i: int) -> tuple[float, float]:
+    """Offset in bins and height of the vertex of the parabola through i-1, i, i+1."""
+    y0, y1, y2 = values[i - 1], values[i], values[i + 1]
+    curvature = y0 - 2.0 * y1 + y2
+    if curvature >= 0:  # flat top: keep the grid point
+        return 0.0, float(y1)
+    delta = 0.5 * (y0 - y2) / curvature
+    return float(delta), float(y1 - 0.25 * (y0 - y2) * delta)
+
+
+class Spectrum:
+    """Autocorrelation and power spectrum of one uniformly sampled signal.
+
+    Parameters
+    ----------
+    max_lag : float or None
+        Largest lag ``M dt`` kept in the autocorrelation, in time units; ``None``
+        means a third of the record.  Rounded to whole samples.
+    oversample : int
+        Zero-padding factor of the Fourier transform (grid spacing
+        ``1 / (oversample * 2 M dt)``), >= 1.
+    satellite_window : float
+        Satellite peaks are searched within ``satellite_window * f0`` of the main
+        peak ``f0``.
+    satellite_min_ratio : float
+        Smallest height of a satellite relative to the main peak.
+
+    Examples
+    --------
+    >>> spectrum = Spectrum().compute(t, n_left[:, 0])   # doctest: +SKIP
+    >>> spectrum.peak_period                             # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        *,
+        max_lag: float | None = None,
+        oversample: int = 8,
+        satellite_window: float = 0.5,
+        satellite_min_ratio: float = 0.05,
+    ) -> None:
+        if max_lag is not None and not (math.isfinite(max_lag) and max_lag > 0):
+            raise UserInputError(f"max_lag must be a positive time or None, got {max_lag!r}")
+        if isinstance(oversample, bool) or int(oversample) != oversample or oversample < 1:
+            raise UserInputError(f"oversample must be an integer >= 1, got {oversample!r}")
+        if not satellite_window > 0:
+            raise UserInputError(f"satellite_window must be > 0, got {satellite_window!r}")
+        if not 0 < satellite_min_ratio <= 1:
+            raise UserInputError(
+                f"satellite_min_ratio must be in (0, 1], got {satellite_min_ratio!r}"
+            )
+        self._max_lag_time = max_lag
+        self._oversample = int(oversample)
+        self._satellite_window = float(satellite_window)
+        self._satellite_min_ratio = float(satellite_min_ratio)
+        self._results: dict[str, Any] | None = None
+
+    # -- computation ----------------------------------------------------------------
+    def compute(self, t: ArrayLike, signal: ArrayLike) -> Spectrum:
+        """Compute autocorrelation, spectrum and peaks of ``signal``.
+
+        Parameters
+        ----------
+        t : array_like, shape (n,)
+            Uniform sample times.
+        signal : array_like, shape (n,)
+            One species' fraction in box L (or any real signal).  Pass the
+            stationary part: nothing is cut here.
+
+        Returns
+        -------
+        Spectrum
+            ``self``.
+        """
+        t, x, dt = as_signal(t, signal)
+        if x.shape[1] != 1:
+            raise UserInputError(
+                f"Spectrum.compute takes one signal of shape (n,), got shape {x.shape}"
+            )
+        x = x[:, 0]
+        n = x.shape[0]
+        if self._max_lag_time is None:
+            lag = max(2, n // 3)
+        else:
+            lag = int(round(self._max_lag_time / dt))
+            if not 2 <= lag <= n - 1:
+                raise UserInputError(
+                    f"max_lag = {self._max_lag_time:g} is {lag} samples; it must lie in "
+                    f"[2, {n - 1}] samples of dt = {dt:g}"
+                )
+        cov = autocovariance(x, lag)
+        variance = float(cov[0])
+        weighted = cov * lag_window(lag)
+        size = 1 << int(np.ceil(np.log2(self._oversample * 2 * lag)))
+        padded = np.zeros(size)
+        padded[: lag + 1] = weighted
+        padded[size - lag :] = weighted[1:][::-1]
+        two_sided = dt * np.fft.rfft(padded).real
+        frequency = np.fft.rfftfreq(size, dt)
+        power = 2.0 * two_sided
+        power[0] = two_sided[0]
+        np.maximum(power, 0.0, out=power)  # the Hann-windowed estimate can dip below 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rho = cov / variance if variance > 0 else np.full_like(cov, np.nan)
+        self._results = {
+            "dt": dt,
+            "max_lag_samples": lag,
+            "lags": np.arange(lag + 1) * dt,
+            "autocovariance": cov,
+            "autocorrelation": rho,
+            "variance": variance,
+            "frequency": frequency,
+            "power": power,
+            **self._peaks(frequency, power, variance),
+        }
+        return self
+
+    def _peaks(
+        self, frequency: NDArray[np.float64], power: NDArray[np.float64], variance: float
+    ) -> dict[str, Any]:
+        none = {
+            "peak_frequency": math.nan,
+            "peak_power": math.nan,
+            "quality_factor": math.nan,
+            "peak_to_background": math.nan,
+            "satellites": (),
+        }
+        if not variance > 0:
+            return none
+        inner = power[1:-1]
+        is_max = (inner > power[:-2]) & (inner >= power[2:])
+        maxima = np.flatnonzero(is_max) + 1
+        if maxima.size == 0:
+            return none
+        main = int(maxima[np.argmax(power[maxima])])
+        df = frequency[1] - frequency[0]
+        delta, peak_power = _parabolic(power, main)
+        f0 = (main + delta) * df
+        half = 0.5 * peak_power
+        left = main
+        while left > 0 and power[left] > half:
+            left -= 1
+        right = main
+        while right < power.size - 1 and power[right] > half:
+            right += 1
+        if power[left] > half or power[right] > half:
+            fwhm = math.nan
+        else:
+            f_left = frequency[left] + df * (half - power[left]) / (power[left + 1] - power[left])
+            f_right = frequency[right - 1] + df * (power[right - 1] - half) / (
+                power[right - 1] - power[right]
+            )
+            fwhm = f_right - f_left
+        background = float(np.median(power[1:]))
+        satellites = []
+        for i in maxima:
+            if i == main or abs(frequency[i] - f0) > self._satellite_window * f0:
+                continue
+            ratio = power[i] / peak_power
+            if ratio >= self._satellite_min_ratio:
+                satellites.append(SpectralPeak(float(frequency[i]), float(power[i]), float(ratio)))
+        satellites.sort(key=lambda p: -p.power)
+        return {
+            "peak_frequency": float(f0),
+            "peak_power": float(peak_power),
+            "quality_factor": float(f0 / fwhm) if fwhm > 0 else math.nan,
+            "peak_to_background": float(peak_power / background) if background > 0 else math.inf,
+            "satellites": tuple(satellites),
+        }
+
+    # -- results --------------------------------------------------------------------
+    def _get(self, key: str) -> Any:
+        if self._results is None:
+            raise NotComputedError(
+                f"Spectrum.{key} is not available yet: call compute(t, signal) first"
+            )
+        return self._results[key]
+
+    @property
+    def lags(self) -> NDArray[np.float64]:
+        """Lags ``k dt``, ``k = 0 .. M``, shape (M + 1,), time units."""
+        return self._get("lags")
+
+    @property
+    def autocovariance(self) -> NDArray[np.float64]:
+        """Biased autocovariance ``C(k)``, shape (M + 1,)."""
+        return self._get("autocovariance")
+
+    @property
+    def autocorrelation(self) -> NDArray[np.float64]:
+        """Normalised autocorrelation ``C(k) / C(0)``, shape (M + 1,); NaN if constant."""
+        return self._get("autocorrelation")
+
+    @property
+    def variance(self) -> float:
+        """Variance of the signal, ``C(0)``."""
+        return self._get("variance")
+
+    @property
+    def frequency(self) -> NDArray[np.float64]:
+        """Frequency grid from 0 to ``1/(2 dt)``, shape (K,), in ``1/sqrt(sigma1/g)``."""
+        return self._get("frequency")
+
+    @property
+    def power(self) -> NDArray[np.float64]:
+        """One-sided power spectral density on :attr:`frequency`, shape (K,)."""
+        return self._get("power")
+
+    @property
+    def resolution(self) -> float:
+        """Frequency resolution ``1 / (M dt)`` of the lag-windowed estimate."""
+        return 1.0 / (self._get("max_lag_samples") * self._get("dt"))
+
+    @property
+    def peak_frequency(self) -> float:
+        """Frequency ``f0`` of the main peak (parabolic refinement); NaN if none."""
+        return self._get("peak_frequency")
+
+    @property
+    def peak_period(self) -> float:
+        """``1 / f0``, time units; NaN if there is no peak."""
+        f0 = self._get("peak_frequency")
+        return 1.0 / f0 if f0 > 0 else math.nan
+
+    @property
+    def peak_power(self) -> float:
+        """Height of the main peak (parabolic refinement); NaN if none."""
+        return self._get("peak_power")
+
+    @property
+    def quality_factor(self) -> float:
+        """``f0 / FWHM`` of the main peak; NaN if the half maximum is not reached."""
+        return self._get("quality_factor")
+
+    @property
+    def peak_to_background(self) -> float:
+        """Main peak height over the median of the spectrum at ``f > 0``."""
+        return self._get("peak_to_background")
+
+    @property
+    def satellites(self) -> tuple[SpectralPeak, ...]:
+        """Secondary peaks around the main one, highest first."""
+        return self._get("satellites")
+
+    # -- plotting -------------------------------------------------------------------
+    def plot(self, ax: Any = None) -> Any:
+        """Draw the power spectrum (log power) with the main and satellite peaks.
+
+        Parameters
+        ----------
+        ax : matplotlib Axes or None
+            Axes to draw on; ``None`` makes a new figure.
+
+        Returns
+        -------
+        matplotlib Axes
+        """
+        frequency, power = self.frequency, self.power
+        if ax is None:
+            import matplotlib.pyplot as plt
+
+            _, ax = plt.subplots()
+        positive = power > 0
+        ax.semilogy(frequency[positive], power[positive], lw=1.0, color="k")
+        if math.isfinite(self.peak_frequency):
+            ax.axvline(self.peak_frequency, color="C3", lw=0.8, ls="--",
+                       label=f"peak, period {self.peak_period:.4g}")
+            for peak in self.satellites:
+                ax.plot(peak.frequency, peak.power, "o", color="C0", ms=4)
+            ax.set_xlim(0, min(frequency[-1], 4 * self.peak_frequency))
+            ax.legend(frameon=False)
+        ax.set_xlabel(r"frequency $f$ [$(g/\sigma_1)^{1/2}$]")
+        ax.set_ylabel("power spectral density")
+        return ax

@@ -1,0 +1,179 @@
+"""Synthetic signals of known regime, with binomial noise (tests, demos, checks).
+
+Each function returns ``n_left`` of shape (n, 2) (small, big) sampled at ``t``:
+a noiseless ``n_true(t)`` is turned into counts ``Binomial(N_s, n_true) / N_s``,
+the fluctuations of ``N_s`` independent discs each in box L with probability
+``n_true`` (standard deviation ``sqrt(n (1 - n) / N_s)``: 0.022 for 500 discs,
+0.05 for 100 at ``n = 1/2``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from granular_clock.errors import UserInputError
+
+#: The paper's composition.
+PAPER_COUNTS = (500, 100)
+
+
+def binomial_fractions(
+    n_true: ArrayLike, counts: tuple[int, ...], rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Fractions ``Binomial(N_s, p) / N_s`` for ``p = n_true[:, s]`` clipped to [0, 1].
+
+    Parameters
+    ----------
+    n_true : array_like, shape (n, S)
+    counts : tuple of int, length S
+    rng : numpy Generator
+
+    Returns
+    -------
+    ndarray, shape (n, S)
+    """
+    p = np.clip(np.asarray(n_true, dtype=np.float64), 0.0, 1.0)
+    if p.ndim != 2 or p.shape[1] != len(counts):
+        raise UserInputError(f"n_true must have shape (n, {len(counts)}), got {p.shape}")
+    n = np.asarray(counts)
+    return rng.binomial(n, p) / n
+
+
+def wandering_phase(
+    t: ArrayLike, period: float, wander: float, rng: np.random.Generator
+) -> NDArray[np.float64]:
+    """Phase (radians) that grows by ``2 pi`` per cycle, each cycle of random length.
+
+    Cycle durations are ``period * (1 + wander * xi)``, ``xi ~ N(0, 1)``, clipped
+    to at least ``0.3 period``; the phase is linear within each cycle.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+    period : float
+        Mean cycle duration (up to the clipping, negligible for ``wander <= 0.3``).
+    wander : float
+        Relative standard deviation of the cycle durations.
+    rng : numpy Generator
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    t = np.asarray(t, dtype=np.float64)
+    span = t[-1] - t[0]
+    cycles = int(span / period * 1.5) + 10
+    durations = period * np.clip(1.0 + wander * rng.standard_normal(cycles), 0.3, None)
+    edges = t[0] + np.concatenate([[0.0], np.cumsum(durations)])
+    index = np.searchsorted(edges, t, side="right") - 1
+    return 2 * np.pi * (index + (t - edges[index]) / durations[index])
+
+
+def clock_signal(
+    t: ArrayLike,
+    *,
+    period: float,
+    amplitudes: tuple[float, float] = (0.3, 0.35),
+    lag_cycles: float = 0.1,
+    wander: float = 0.2,
+    counts: tuple[int, int] = PAPER_COUNTS,
+    transient: float = 0.0,
+    seed: int = 0,
+) -> NDArray[np.float64]:
+    """A noisy granular clock.
+
+    ``n = 1/2 + a0 sin(phi)``, ``m = 1/2 - a1 sin(phi - 2 pi lag_cycles)``: the big
+    discs move against the small ones, ``lag_cycles`` of a period late (so the
+    antiphase lag of :func:`~granular_clock.analysis.phase.phase_lag` is
+    ``lag_cycles``).  With ``transient > 0`` the signal starts at the paper's
+    Fig. 1a state ``(1, 0)`` and relaxes onto the oscillation as
+    ``exp(-t / transient)``.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
+    rng = np.random.default_rng(seed)
+    t = np.asarray(t, dtype=np.float64)
+    phi = wandering_phase(t, period, wander, rng)
+    true = np.column_stack(
+        [
+            0.5 + amplitudes[0] * np.sin(phi),
+            0.5 - amplitudes[1] * np.sin(phi - 2 * np.pi * lag_cycles),
+        ]
+    )
+    if transient > 0:
+        decay = np.exp(-(t - t[0]) / transient)[:, None]
+        true = true + (np.array([1.0, 0.0]) - true[0]) * decay
+    return binomial_fractions(true, counts, rng)
+
+
+def homogeneous_signal(
+    t: ArrayLike, *, counts: tuple[int, int] = PAPER_COUNTS, transient: float = 0.0,
+    seed: int = 0,
+) -> NDArray[np.float64]:
+    """Binomial noise around 1/2, optionally relaxing from ``(1, 0)`` first.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
+    rng = np.random.default_rng(seed)
+    t = np.asarray(t, dtype=np.float64)
+    true = np.full((t.size, 2), 0.5)
+    if transient > 0:
+        decay = np.exp(-(t - t[0]) / transient)[:, None]
+        true = true + (np.array([1.0, 0.0]) - 0.5) * decay
+    return binomial_fractions(true, counts, rng)
+
+
+def asymmetric_signal(
+    t: ArrayLike, *, levels: tuple[float, float] = (0.35, 0.9),
+    counts: tuple[int, int] = PAPER_COUNTS, transient: float = 0.0, seed: int = 0,
+) -> NDArray[np.float64]:
+    """Binomial noise around a fixed asymmetric state (box L rich in big discs).
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
+    rng = np.random.default_rng(seed)
+    t = np.asarray(t, dtype=np.float64)
+    true = np.broadcast_to(np.asarray(levels, dtype=np.float64), (t.size, 2)).copy()
+    if transient > 0:
+        decay = np.exp(-(t - t[0]) / transient)[:, None]
+        true = true + (np.array([1.0, 0.0]) - true[0]) * decay
+    return binomial_fractions(true, counts, rng)
+
+
+def telegraph_signal(
+    t: ArrayLike, *, levels: tuple[float, float] = (0.35, 0.9), mean_residence: float,
+    switch_time: float = 0.0, counts: tuple[int, int] = PAPER_COUNTS, seed: int = 0,
+) -> NDArray[np.float64]:
+    """Intermittent switching between ``levels`` and its mirror ``1 - levels``.
+
+    Residence times are exponential with mean ``mean_residence``; each switch is a
+    ``tanh`` ramp of duration ``switch_time``.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
+    rng = np.random.default_rng(seed)
+    t = np.asarray(t, dtype=np.float64)
+    span = t[-1] - t[0]
+    count = int(3 * span / mean_residence) + 10
+    switches = t[0] + np.cumsum(rng.exponential(mean_residence, count))
+    switches = switches[switches < t[-1]]
+    # state(t) = +1 in `levels`, -1 in the mirror; switch i changes it by -2 (i even)
+    # or +2 (i odd), each as a smooth step
+    steps = np.where(np.arange(switches.size) % 2 == 0, -2.0, 2.0)
+    if switch_time > 0:
+        shape = 0.5 * (1.0 + np.tanh((t[:, None] - switches[None, :]) / (0.5 * switch_time)))
+    else:
+        shape = (t[:, None] >= switches[None, :]).astype(np.float64)
+    state = 1.0 + shape @ steps
+    offset = np.asarray(levels, dtype=np.float64) - 0.5
+    true = 0.5 + state[:, None] * offset[None, :]
+    return binomial_fractions(true, counts, rng)
