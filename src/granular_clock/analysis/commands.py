@@ -1,0 +1,132 @@
+"""``granular-clock analyze RUN.h5 [--json] [--t-min T] [--plot FILE]``."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+from granular_clock.errors import UserInputError
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``analyze`` sub-command."""
+    parser = subparsers.add_parser(
+        "analyze",
+        help="regime, amplitudes, period, phase lag of a run file",
+        description=(
+            "Analyse the time series of a run file: stationary part, regime, asymmetry "
+            "and oscillation amplitudes, spectral period, cycle-to-cycle spread, phase "
+            "lag of the big discs behind the small ones, temperature ratio and mean "
+            "heights.  Definitions: docs/analysis.md."
+        ),
+    )
+    parser.add_argument("run", metavar="RUN.h5", help="run file written by granular-clock")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--t-min", type=float, default=None, metavar="T",
+        help="start of the stationary part (default: automatic)",
+    )
+    parser.add_argument(
+        "--plot", default=None, metavar="FILE", help="save a figure of signal and spectra"
+    )
+    parser.set_defaults(handler=analyze_command)
+
+
+def _format(value: Any, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def format_summary(result: dict[str, Any]) -> str:
+    """Human-readable text of an :func:`analyze_signal` result."""
+    names = result["species_names"]
+    st = result["stationary"]
+    how = "automatic" if st["automatic"] else "given"
+    lines = [
+        f"regime: {result['regime']}",
+        f"stationary part: t = {_format(st['t_min'], 6)} .. {_format(st['t_max'], 6)} "
+        f"({st['samples']} samples, dt = {_format(st['dt'])}, start {how})",
+    ]
+    rows = [
+        ("mean n_left", "mean"),
+        ("asymmetry amplitude", "asymmetry_amplitude"),
+        ("oscillation amplitude", "oscillation_amplitude"),
+        ("spectral period", "period"),
+        ("frequency", "frequency"),
+    ]
+    width = max(len(label) for label, _ in rows) + 2
+    lines.append(" " * width + "".join(f"{name:>18}" for name in names))
+    for label, key in rows:
+        lines.append(
+            f"{label:<{width}}" + "".join(f"{_format(result[key][n]):>18}" for n in names)
+        )
+    spread = result["period_spread"]
+    lines.append(
+        f"{'cycle period':<{width}}"
+        + "".join(
+            f"{_format(spread[n]['mean_cycle_period']) + ' +- ' + _format(spread[n]['std'], 3):>18}"
+            for n in names
+        )
+    )
+    lines.append(
+        f"{'cycles (CV)':<{width}}"
+        + "".join(f"{str(spread[n]['cycles']) + ' (' + _format(spread[n]['cv'], 2) + ')':>18}"
+                  for n in names)
+    )
+    for name, lag in result["phase_lag"].items():
+        if lag is None:
+            lines.append(f"phase lag of {name}: - (no spectral peak)")
+            continue
+        lines.append(
+            f"phase lag of {name} behind {lag['reference']}: {_format(lag['cycles'], 3)} "
+            f"cycles ({_format(lag['time'])}); of 1 - {name}: "
+            f"{_format(lag['antiphase_cycles'], 3)} cycles ({_format(lag['antiphase_time'])}), "
+            f"coherence {_format(lag['coherence'], 3)}"
+        )
+    if "temperature_ratio" in result:
+        for name, ratio in result["temperature_ratio"].items():
+            lines.append(f"temperature ratio {name}/{names[0]}: {_format(ratio)}")
+    if "vertical_segregation" in result:
+        for name, boxes in result["vertical_segregation"].items():
+            lines.append(
+                f"mean height of {name} above {names[0]}: L {_format(boxes['L'])}, "
+                f"R {_format(boxes['R'])}"
+            )
+    return "\n".join(lines)
+
+
+def analyze_command(args: argparse.Namespace) -> int:
+    """Handler of ``granular-clock analyze``."""
+    from granular_clock.analysis.summary import analyze_signal
+    from granular_clock.io import read_run
+
+    run = read_run(args.run)
+    series = run.timeseries
+    if "n_left" not in series:
+        raise UserInputError(f"run file '{args.run}' has no 'timeseries/n_left' to analyse")
+    result = analyze_signal(
+        series["t"],
+        series["n_left"],
+        temperature=series.get("temperature"),
+        mean_height=series.get("mean_height"),
+        species_names=run.species_names,
+        t_min=args.t_min,
+    )
+    result["run"] = {"path": str(args.run), "complete": run.complete, "gamma": run.config.gamma}
+    if args.plot:
+        from granular_clock.analysis.figure import plot_signal_analysis
+
+        plot_signal_analysis(
+            series["t"], series["n_left"], t_min=args.t_min,
+            species_names=run.species_names, path=args.plot,
+        )
+    if args.json:
+        print(json.dumps(result, sort_keys=True, allow_nan=False))
+    else:
+        print(f"run: {args.run} (gamma = {run.config.gamma:g}, complete = {run.complete})")
+        print(format_summary(result))
+    return 0
