@@ -20,6 +20,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
+	mkdir -p runs
 	$(BIN)/granular-clock simulate --out runs/default.h5 --plot runs/default_n_left.png
 
 test: $(STAMP)

@@ -260,6 +260,11 @@ def simulate(
         recorder.restore(saved.timeseries, saved.snapshots)
         next_sample = int(saved.checkpoint_meta["next_sample"])
         next_snapshot = int(saved.checkpoint_meta["next_snapshot"])
+        if config.duration is not None and sim.time > config.duration:
+            raise UserInputError(
+                f"cannot resume {str(path)!r} to duration {config.duration:g}: the run is "
+                f"already at t = {sim.time:.6g}"
+            )
     else:
         if path is not None and not path.parent.exists():
             raise UserInputError(f"output folder {str(path.parent)!r} does not exist")
