@@ -248,10 +248,10 @@ class Spectrum:
         }
 
     # -- results --------------------------------------------------------------------
-    def _get(self, key: str) -> Any:
+    def _get(self, key: str, name: str | None = None) -> Any:
         if self._results is None:
             raise NotComputedError(
-                f"Spectrum.{key} is not available yet: call compute(t, signal) first"
+                f"Spectrum.{name or key} is not available yet: call compute(t, signal) first"
             )
         return self._results[key]
 
@@ -288,7 +288,7 @@ class Spectrum:
     @property
     def resolution(self) -> float:
         """Frequency resolution ``1 / (M dt)`` of the lag-windowed estimate."""
-        return 1.0 / (self._get("max_lag_samples") * self._get("dt"))
+        return 1.0 / (self._get("max_lag_samples", "resolution") * self._get("dt"))
 
     @property
     def peak_frequency(self) -> float:
@@ -298,7 +298,7 @@ class Spectrum:
     @property
     def peak_period(self) -> float:
         """``1 / f0``, time units; NaN if there is no peak."""
-        f0 = self._get("peak_frequency")
+        f0 = self._get("peak_frequency", "peak_period")
         return 1.0 / f0 if f0 > 0 else math.nan
 
     @property

@@ -1,0 +1,26 @@
+"""Model runs of known regime are classified correctly (lam = 0.1, R = 3).
+
+A = 1.67 is the paper's periodic example; A = 3 (far above the Hopf point) relaxes
+to the symmetric state; A = 1 (far below) to an asymmetric fixed point (found with
+the model: offsets ~0.5 and ~0.45 of n and m).  Deterministic runs, n_left = y[:, :2].
+"""
+
+import pytest
+
+try:
+    from granular_clock.model import ModelParams, simulate_model
+except ImportError:  # the model package is being written concurrently
+    pytest.skip(
+        "granular_clock.model does not export ModelParams, simulate_model yet",
+        allow_module_level=True,
+    )
+
+from granular_clock.analysis import classify
+
+
+@pytest.mark.parametrize(
+    ("A", "regime"), [(1.67, "periodic"), (3.0, "homogeneous"), (1.0, "asymmetric")]
+)
+def test_model_regime_is_recognised(A, regime):
+    run = simulate_model(ModelParams(A, R=3.0, lam=0.1), 2000.0, dt_sample=0.5)
+    assert classify(run.t, run.y[:, :2]) == regime

@@ -1,0 +1,110 @@
+"""The freud-like Spectrum class: results only after compute, known spectra."""
+
+import math
+
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from granular_clock.analysis import NotComputedError, Spectrum, autocorrelation
+from granular_clock.errors import UserInputError
+
+PROPERTIES = [
+    "lags", "autocovariance", "autocorrelation", "variance", "frequency", "power",
+    "resolution", "peak_frequency", "peak_period", "peak_power", "quality_factor",
+    "peak_to_background", "satellites",
+]
+
+
+@pytest.mark.parametrize("name", PROPERTIES)
+def test_results_refuse_to_be_read_before_compute(name):
+    with pytest.raises(NotComputedError, match=rf"Spectrum\.{name} .*call compute"):
+        getattr(Spectrum(), name)
+
+
+def test_results_are_read_only():
+    t = np.arange(1000.0)
+    spectrum = Spectrum().compute(t, np.sin(t / 10))
+    with pytest.raises(AttributeError):
+        spectrum.peak_frequency = 1.0
+
+
+def test_compute_returns_self():
+    spectrum = Spectrum()
+    t = np.arange(1000.0)
+    assert spectrum.compute(t, np.sin(t / 10)) is spectrum
+
+
+def test_peak_of_a_sinusoid_is_refined_between_grid_points():
+    t = np.arange(4000.0)
+    period = 37.3
+    spectrum = Spectrum().compute(t, 0.5 + 0.2 * np.sin(2 * np.pi * t / period))
+    grid = spectrum.frequency[1]
+    assert grid / spectrum.peak_frequency > 5e-4  # the grid alone is coarser than...
+    assert spectrum.peak_period == pytest.approx(period, rel=1e-4)  # ...the refinement
+    # a pure tone has the width of the lag window's main lobe: FWHM 0.72 / (M dt)
+    # for Hann (5.4e-4 here, Q = 50), widened by the biased estimator's (1 - k/n)
+    assert 20 < spectrum.quality_factor < 60
+    assert spectrum.peak_to_background > 1e3
+
+
+def test_power_integrates_to_the_variance():
+    rng = np.random.default_rng(0)
+    t = np.arange(3000.0)
+    x = np.sin(2 * np.pi * t / 50) + rng.normal(0, 0.5, t.size)
+    spectrum = Spectrum().compute(t, x)
+    df = spectrum.frequency[1] - spectrum.frequency[0]
+    assert spectrum.power.sum() * df == pytest.approx(x.var(), rel=0.01)
+    assert spectrum.variance == pytest.approx(x.var())
+
+
+def test_autocorrelation_of_a_sinusoid_is_minus_one_at_half_a_period():
+    t = np.arange(5000.0)
+    rho = autocorrelation(np.sin(2 * np.pi * t / 100))
+    # biased estimator: (1 - k/n) cos(2 pi k / P)
+    assert rho[50] == pytest.approx(-(1 - 50 / 5000), abs=2e-3)
+    assert rho[100] == pytest.approx(1 - 100 / 5000, abs=2e-3)
+    assert Spectrum().compute(t, np.sin(2 * np.pi * t / 100)).autocorrelation[50] == (
+        pytest.approx(rho[50])
+    )
+
+
+def test_satellite_peak_next_to_the_main_peak_is_reported():
+    t = np.arange(8000.0)
+    f0 = 0.02
+    x = np.sin(2 * np.pi * f0 * t) + 0.4 * np.sin(2 * np.pi * 1.25 * f0 * t)
+    spectrum = Spectrum().compute(t, x)
+    assert spectrum.peak_frequency == pytest.approx(f0, rel=1e-3)
+    assert len(spectrum.satellites) >= 1
+    satellite = spectrum.satellites[0]
+    assert satellite.frequency == pytest.approx(1.25 * f0, rel=0.01)
+    assert satellite.relative_power == pytest.approx(0.16, rel=0.1)  # amplitude ratio^2
+
+
+def test_constant_signal_has_no_peak():
+    t = np.arange(200.0)
+    spectrum = Spectrum().compute(t, np.full(t.size, 0.5))
+    assert math.isnan(spectrum.peak_frequency)
+    assert math.isnan(spectrum.peak_period)
+    assert np.all(np.isnan(spectrum.autocorrelation))
+    assert spectrum.satellites == ()
+
+
+def test_bad_input_is_one_clear_error():
+    t = np.arange(100.0)
+    with pytest.raises(UserInputError, match="one signal of shape"):
+        Spectrum().compute(t, np.zeros((100, 2)))
+    with pytest.raises(UserInputError, match="uniform spacing"):
+        Spectrum().compute(t**1.5, np.zeros(100))
+    with pytest.raises(UserInputError, match="max_lag"):
+        Spectrum(max_lag=-1.0)
+    with pytest.raises(UserInputError, match="at least 16 samples"):
+        Spectrum().compute(t[:5], np.zeros(5))
+
+
+def test_plot_draws_on_given_axes():
+    t = np.arange(2000.0)
+    ax = Figure().subplots()
+    spectrum = Spectrum().compute(t, np.sin(2 * np.pi * t / 40))
+    assert spectrum.plot(ax) is ax
+    assert len(ax.lines) >= 2  # spectrum and peak marker
