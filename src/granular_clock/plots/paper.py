@@ -1,0 +1,398 @@
+"""The paper's figures 2 and 3, from runs, a sweep table and the model.
+
+=============  ==============================================================
+function       paper figure
+=============  ==============================================================
+plot_fig2a_bifurcation   Fig. 2a left: oscillation amplitude and ``A_asym``
+                         against ``gamma`` (event-driven sweep)
+plot_fig2a_spectrum      Fig. 2a right: Fourier transform of the
+                         autocorrelation of ``n_i^L(t)`` of a long run at
+                         ``gamma = 0.48``, log scale, main peak and satellites
+plot_fig2b               Fig. 2b: ``n_i^L(t)`` of the simulation at
+                         ``gamma = 0.58`` beside the model's ``n, m`` at
+                         ``lam = 0.1, R = 3, A = 1.67``
+plot_fig3                Fig. 3: the model's bifurcation diagram in ``A`` and
+                         its phase diagram in ``(R, A)`` (drawn by
+                         :mod:`granular_clock.plots.model`)
+=============  ==============================================================
+
+Notation as in the paper: ``n_1^L`` and ``n_2^L`` are the fractions of small and
+big discs in box L (``n`` and ``m`` in the model), ``gamma = T_G / (m g H)``.
+Simulation times are in ``sqrt(sigma1/g)``; model times in the model's units.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from granular_clock.errors import UserInputError
+from granular_clock.plots.snapshots import species_color
+
+#: The model's parameters of Fig. 2b (paper, caption).
+FIG2B_MODEL = {"lam": 0.1, "R": 3.0, "A": 1.67}
+#: Model time shown in Fig. 2b (about six periods of about 90).
+FIG2B_MODEL_T_END = 600.0
+
+_TIME_LABEL = r"time $t$ [$\sqrt{\sigma_1/g}$]"
+_MARKERS = ("o", "s", "^", "D")
+
+
+def _species_symbol(index: int) -> str:
+    return rf"n_{index + 1}^L"
+
+
+# ---------------------------------------------------------------------- Fig. 2a left
+def _as_table(table: Any):
+    """A :class:`pandas.DataFrame` from a DataFrame, a SweepResult, rows or columns."""
+    import pandas as pd
+
+    if hasattr(table, "table") and not isinstance(table, pd.DataFrame):
+        table = table.table
+    if isinstance(table, pd.DataFrame):
+        return table
+    if isinstance(table, Mapping):
+        return pd.DataFrame(dict(table))
+    return pd.DataFrame(list(table))
+
+
+def _species_in_table(columns: Sequence[str]) -> list[str]:
+    return [c[len("oscillation_"):] for c in columns if c.startswith("oscillation_")]
+
+
+def bifurcation_points(table: Any, parameter: str = "gamma") -> dict[str, Any]:
+    """Mean and standard deviation over seeds of the amplitudes at each parameter value.
+
+    Parameters
+    ----------
+    table : DataFrame, SweepResult, mapping of columns or sequence of rows
+        With columns ``<parameter>``, ``oscillation_<species>`` and
+        ``asymmetry_<species>`` (the table of
+        :func:`granular_clock.analysis.sweep.run_sweep`).  A missing oscillation
+        amplitude (no complete cycle) counts as 0.
+    parameter : str
+        The swept column.
+
+    Returns
+    -------
+    dict
+        ``values`` [p]; for each species ``name``: ``oscillation_<name>``,
+        ``oscillation_<name>_std``, ``asymmetry_<name>``, ``asymmetry_<name>_std``
+        [p]; ``species``: the names; ``regime``: most frequent regime per value
+        (or ``None``).
+    """
+    df = _as_table(table)
+    if parameter not in df.columns:
+        raise UserInputError(
+            f"the sweep table has no column {parameter!r}; columns: {list(df.columns)}"
+        )
+    names = _species_in_table(list(df.columns))
+    if not names:
+        raise UserInputError(
+            "the sweep table has no oscillation_<species> columns; columns: "
+            f"{list(df.columns)}"
+        )
+    df = df.copy()
+    for name in names:
+        df[f"oscillation_{name}"] = df[f"oscillation_{name}"].astype(float).fillna(0.0)
+        df[f"asymmetry_{name}"] = df[f"asymmetry_{name}"].astype(float)
+    groups = df.groupby(parameter, sort=True)
+    out: dict[str, Any] = {"values": np.array(list(groups.groups), dtype=float),
+                           "species": names}
+    for name in names:
+        for kind in ("oscillation", "asymmetry"):
+            column = f"{kind}_{name}"
+            out[column] = groups[column].mean().to_numpy()
+            out[f"{column}_std"] = groups[column].std(ddof=0).fillna(0.0).to_numpy()
+    if "regime" in df.columns:
+        out["regime"] = [
+            None if g.dropna().empty else g.dropna().mode().iloc[0]
+            for _, g in groups["regime"]
+        ]
+    else:
+        out["regime"] = [None] * out["values"].size
+    return out
+
+
+def plot_fig2a_bifurcation(table: Any, ax: Any = None, *, parameter: str = "gamma") -> Any:
+    """Paper Fig. 2a (left): oscillation amplitude and ``A_asym`` against ``gamma``.
+
+    Parameters
+    ----------
+    table : DataFrame, SweepResult, mapping or rows
+        The sweep table (see :func:`bifurcation_points`).  Replicas (several
+        seeds at one value) are averaged; error bars are their standard deviation.
+    ax : matplotlib Axes, optional
+    parameter : str
+        The swept column (``"gamma"``).
+
+    Returns
+    -------
+    matplotlib Axes
+        Filled markers: oscillation amplitude (half the mean peak-to-peak swing
+        per cycle, ``docs/analysis.md``); open markers: ``A_asym = <|n_i^L - 1/2|>``;
+        one colour per species.  The regime of each point is written along the top.
+    """
+    points = bifurcation_points(table, parameter)
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(5.5, 4.0), constrained_layout=True)
+    values = points["values"]
+    for s, name in enumerate(points["species"]):
+        color = species_color(s)
+        symbol = _species_symbol(s)
+        ax.errorbar(values, points[f"oscillation_{name}"],
+                    yerr=points[f"oscillation_{name}_std"], color=color,
+                    marker=_MARKERS[s % 4], ms=6, lw=1.2, capsize=2,
+                    label=rf"oscillation amplitude, ${symbol}$ ({name})")
+        ax.errorbar(values, points[f"asymmetry_{name}"],
+                    yerr=points[f"asymmetry_{name}_std"], color=color,
+                    marker=_MARKERS[s % 4], ms=6, lw=1.0, ls="--", mfc="white", capsize=2,
+                    label=rf"$A_{{asym}} = \langle |{symbol} - 1/2| \rangle$ ({name})")
+    if any(r is not None for r in points["regime"]):
+        for v, regime in zip(values, points["regime"], strict=True):
+            if regime is not None:
+                ax.annotate(str(regime), (v, 1.0), xycoords=("data", "axes fraction"),
+                            xytext=(0, -3), textcoords="offset points", rotation=90,
+                            ha="center", va="top", fontsize=7, color="0.4")
+    symbol = r"\gamma" if parameter == "gamma" else parameter
+    ax.set_xlabel(rf"energy input ${symbol} = T_G/(m g H)$" if parameter == "gamma"
+                  else parameter)
+    ax.set_ylabel("amplitude")
+    top = max(0.55, float(np.nanmax([np.nanmax(points[f"{k}_{n}"]) for n in points["species"]
+                                      for k in ("oscillation", "asymmetry")])) * 1.35)
+    ax.set_ylim(0, top)
+    ax.legend(fontsize=7, frameon=False, loc="upper right", bbox_to_anchor=(1.0, 0.82))
+    ax.set_title("bifurcation diagram (event-driven)", fontsize=10)
+    return ax
+
+
+# --------------------------------------------------------------------- Fig. 2a right
+def plot_fig2a_spectrum(
+    t: ArrayLike,
+    n_left: ArrayLike,
+    ax: Any = None,
+    *,
+    species: Sequence[int] = (0, 1),
+    species_names: Sequence[str] | None = None,
+    t_min: float | None = None,
+    spectrum_kwargs: Mapping[str, Any] | None = None,
+    gamma: float | None = None,
+    collisions: int | None = None,
+) -> tuple[Any, dict[str, Any]]:
+    """Paper Fig. 2a (right): power spectrum (DFT of the autocorrelation) of ``n_i^L(t)``.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Uniform sample times.
+    n_left : array_like, shape (n, S)
+        Fractions in box L.
+    ax : matplotlib Axes, optional
+    species : sequence of int
+        Columns to draw (default both).
+    species_names : sequence of str, optional
+        Names of the columns, for the legend.
+    t_min : float, optional
+        Start of the stationary part; default automatic
+        (:func:`~granular_clock.analysis.stationary.stationary_part`).
+    spectrum_kwargs : mapping, optional
+        Passed to :class:`~granular_clock.analysis.Spectrum`.
+    gamma, collisions : optional
+        For the title.
+
+    Returns
+    -------
+    (Axes, dict)
+        The axes and a summary per species name: ``peak_frequency``,
+        ``peak_period``, ``quality_factor``, ``satellites`` (list of
+        ``[frequency, relative_power]``), plus ``t_min``.
+    """
+    from granular_clock.analysis import Spectrum, stationary_part
+
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(n_left, dtype=float)
+    x = x[:, None] if x.ndim == 1 else x
+    ts, xs, t_start = stationary_part(t, x, t_min=t_min)
+    names = list(species_names) if species_names is not None else [
+        f"species {s}" for s in range(x.shape[1])]
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(5.5, 4.0), constrained_layout=True)
+    summary: dict[str, Any] = {"t_min": float(t_start)}
+    f_max = 0.0
+    for s in species:
+        spectrum = Spectrum(**dict(spectrum_kwargs or {})).compute(ts, xs[:, s])
+        f, p = spectrum.frequency, spectrum.power
+        positive = (p > 0) & (f > 0)
+        color = species_color(s)
+        ax.semilogy(f[positive], p[positive], color=color, lw=1.1,
+                    label=rf"${_species_symbol(s)}$ ({names[s]})")
+        f0 = spectrum.peak_frequency
+        if math.isfinite(f0):
+            ax.plot([f0], [spectrum.peak_power], "v", color=color, ms=7, mec="k", mew=0.5)
+            ax.annotate(rf"$f_0 = {f0:.2e}$" + "\n" + rf"($T = {1 / f0:.0f}$)",
+                        (f0, spectrum.peak_power), xytext=(8, 4 - 22 * s),
+                        textcoords="offset points", fontsize=7, color=color)
+            for peak in spectrum.satellites:
+                ax.plot([peak.frequency], [peak.power], "o", color=color, ms=5, mfc="white")
+            f_max = max(f_max, 4 * f0)
+        summary[names[s]] = {
+            "peak_frequency": _finite(f0),
+            "peak_period": _finite(spectrum.peak_period),
+            "quality_factor": _finite(spectrum.quality_factor),
+            "satellites": [[p.frequency, p.relative_power] for p in spectrum.satellites],
+        }
+    from matplotlib.lines import Line2D
+
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [
+        Line2D([], [], ls="", marker="v", color="0.4", mec="k", mew=0.5, label="main peak"),
+        Line2D([], [], ls="", marker="o", color="0.4", mfc="white", label="satellite peaks"),
+    ]
+    ax.legend(handles=handles, fontsize=7, frameon=False, loc="upper right")
+    if f_max > 0:
+        ax.set_xlim(0, f_max)
+    ax.set_xlabel(r"frequency $f$ [$\sqrt{g/\sigma_1}$]")
+    ax.set_ylabel(r"power spectrum $S(f)$ of $n_i^L$")
+    title = "spectrum"
+    if gamma is not None:
+        title += rf", $\gamma = {gamma:g}$"
+    if collisions is not None:
+        title += rf", ${_sci(collisions)}$ collisions"
+    ax.set_title(title, fontsize=10)
+    return ax, summary
+
+
+def _finite(value: float) -> float | None:
+    value = float(value)
+    return value if math.isfinite(value) else None
+
+
+def _sci(value: float) -> str:
+    exponent = int(math.floor(math.log10(value))) if value > 0 else 0
+    mantissa = value / 10**exponent
+    return rf"{mantissa:.1f} \times 10^{{{exponent}}}"
+
+
+# --------------------------------------------------------------------------- Fig. 2b
+def model_fig2b(t_end: float = FIG2B_MODEL_T_END, dt_sample: float = 0.5) -> Any:
+    """The model's trajectory of Fig. 2b (``lam = 0.1, R = 3, A = 1.67``, Fig. 1a start).
+
+    Returns
+    -------
+    granular_clock.model.integrate.ModelRun
+    """
+    from granular_clock.model.equations import ModelParams
+    from granular_clock.model.integrate import simulate_model
+
+    return simulate_model(ModelParams(**FIG2B_MODEL), t_end, dt_sample=dt_sample)
+
+
+def plot_fig2b(
+    t: ArrayLike,
+    n_left: ArrayLike,
+    model_run: Any = None,
+    *,
+    axes: Sequence[Any] | None = None,
+    species_names: Sequence[str] = ("small", "big"),
+    gamma: float | None = 0.58,
+) -> Any:
+    """Paper Fig. 2b: ``n_1^L(t), n_2^L(t)`` of the simulation beside the model's ``n, m``.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Simulation sample times.
+    n_left : array_like, shape (n, 2)
+        Simulation fractions in box L (small, big).
+    model_run : ModelRun, optional
+        The model's trajectory; default :func:`model_fig2b`.
+    axes : pair of Axes, optional
+        Where to draw (simulation, model); default a new figure.
+    species_names : sequence of str
+    gamma : float, optional
+        The simulation's ``gamma``, for the title.
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    import matplotlib.pyplot as plt
+
+    if model_run is None:
+        model_run = model_fig2b()
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), constrained_layout=True)
+    else:
+        fig = axes[0].figure
+    ax_sim, ax_model = axes
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(n_left, dtype=float)
+    for s in range(x.shape[1]):
+        ax_sim.plot(t, x[:, s], color=species_color(s), lw=0.9,
+                    label=rf"${_species_symbol(s)}$ ({species_names[s]})")
+    ax_sim.axhline(0.5, color="0.6", lw=0.6, ls=":")
+    ax_sim.set_xlabel(_TIME_LABEL)
+    ax_sim.set_ylabel(r"fraction in box L, $n_i^L$")
+    ax_sim.set_ylim(-0.02, 1.02)
+    ax_sim.set_xlim(t[0], t[-1])
+    ax_sim.legend(fontsize=8, frameon=False, loc="upper right", ncol=2)
+    ax_sim.set_title("event-driven simulation" + (rf", $\gamma = {gamma:g}$"
+                                                 if gamma is not None else ""), fontsize=10)
+    ax_model.plot(model_run.t, model_run.n, color=species_color(0), lw=1.2,
+                  label=r"$n$ (small)")
+    ax_model.plot(model_run.t, model_run.m, color=species_color(1), lw=1.2,
+                  label=r"$m$ (big)")
+    ax_model.axhline(0.5, color="0.6", lw=0.6, ls=":")
+    ax_model.set_xlabel(r"time $t$ [model units]")
+    ax_model.set_ylabel(r"fraction in box L, $n$, $m$")
+    ax_model.set_ylim(-0.02, 1.02)
+    ax_model.set_xlim(model_run.t[0], model_run.t[-1])
+    ax_model.legend(fontsize=8, frameon=False, loc="upper right", ncol=2)
+    p = model_run.params
+    ax_model.set_title(rf"model, $\lambda = {p.lam:g}$, $R = {p.R:g}$, $A = {p.A:g}$",
+                       fontsize=10)
+    return fig
+
+
+# ---------------------------------------------------------------------------- Fig. 3
+def plot_fig3(*, axes: Sequence[Any] | None = None, **kwargs: Any) -> Any:
+    """Paper Fig. 3: the model's (a) bifurcation diagram in ``A`` and (b) phase diagram.
+
+    Both panels are drawn by :mod:`granular_clock.plots.model`
+    (``lam = 0.1``; ``R = 3`` for the bifurcation diagram).
+
+    Parameters
+    ----------
+    axes : pair of Axes, optional
+        Where to draw; default a new figure.
+    **kwargs
+        ``bifurcation`` and ``phase``: dicts of keyword arguments for the two
+        plot functions (e.g. resolution of the continuation and of the grid).
+
+    Returns
+    -------
+    matplotlib Figure
+    """
+    import matplotlib.pyplot as plt
+
+    from granular_clock.plots import model as model_plots
+
+    if axes is None:
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
+    else:
+        fig = axes[0].figure
+    bifurcation = model_plots.plot_bifurcation
+    phase = model_plots.plot_phase_diagram
+    bifurcation(ax=axes[0], **dict(kwargs.get("bifurcation") or {}))
+    phase(ax=axes[1], **dict(kwargs.get("phase") or {}))
+    for ax, letter in zip(axes, "ab", strict=True):
+        ax.set_title(f"({letter}) " + ax.get_title(), fontsize=10)
+    return fig

@@ -1,0 +1,576 @@
+"""Reproduce every figure of the paper in one call: runs, sweep, model, PNGs, data.
+
+:func:`reproduce` runs what each figure needs and writes the figures and their
+data into one folder::
+
+    reproduce("paper-quick", preset="quick")   # about 10-15 min on 2 cores
+    reproduce("paper-full", preset="full")     # the paper's scale: hours
+
+=====================  =========================================================
+figure                 needs
+=====================  =========================================================
+Fig. 1                 one run at ``clock_gamma`` (0.58) with snapshots
+Fig. 2a left           a sweep in ``gamma`` (:func:`~granular_clock.analysis.sweep.run_sweep`)
+Fig. 2a right          one long run at ``spectrum_gamma`` (0.48)
+Fig. 2b                the Fig. 1 run and the model at ``lam=0.1, R=3, A=1.67``
+Fig. 3                 the model's bifurcation and phase diagrams
+animation              the Fig. 1 run (``clock.gif``)
+=====================  =========================================================
+
+Layout of the output folder ``DIR``::
+
+    DIR/runs/clock_gamma=0.58.h5        run files (HDF5, docs/files.md)
+    DIR/runs/spectrum_gamma=0.48.h5
+    DIR/sweep/                          sweep folder: sweep.json + one run per point
+    DIR/sweep.csv                       the sweep table (one row per point)
+    DIR/fig1_snapshots.png, fig2a_bifurcation.png, fig2a_spectrum.png, fig2a.png,
+    DIR/fig2b_timeseries.png, fig3_model.png, clock.gif
+    DIR/fig2a_spectrum.csv              frequency, power of each species
+    DIR/fig2b_model.csv                 the model's t, n, m, s_L, s_R
+    DIR/summary.json                    plan, timings, analyses, what each figure shows
+
+Resumable: a complete run file in ``DIR`` whose configuration matches the plan is
+read back instead of being run again, one with only a checkpoint is resumed
+(kill the command at any time and start it again).  Runs are spread over
+``workers`` processes, longest first.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from granular_clock.config import SimulationConfig, Species
+from granular_clock.errors import FileFormatError, UserInputError
+
+#: Names of the figure files :func:`reproduce` writes (without the animation).
+FIGURE_FILES = (
+    "fig1_snapshots.png",
+    "fig2a_bifurcation.png",
+    "fig2a_spectrum.png",
+    "fig2a.png",
+    "fig2b_timeseries.png",
+    "fig3_model.png",
+)
+ANIMATION_FILE = "clock.gif"
+SUMMARY_FILE = "summary.json"
+SWEEP_CSV = "sweep.csv"
+
+
+@dataclass(frozen=True)
+class ReproducePlan:
+    """What :func:`reproduce` runs.  Times in ``sqrt(sigma1/g)``.
+
+    Parameters
+    ----------
+    name : str
+        Label of the plan (``"quick"``, ``"full"``...), recorded in the summary.
+    base : SimulationConfig
+        The system of every run (species, box, ``alpha``...); ``gamma``, ``seed``,
+        ``duration``, ``collisions`` and the intervals are set per run from the
+        fields below.  Default: the README's system, 500 small + 100 big discs
+        of size ratio 8 in a 200 x 185 box.
+    sweep_gammas : tuple of float
+        ``gamma`` values of the Fig. 2a bifurcation sweep.
+    sweep_replicas : int
+        Runs (seeds) per ``gamma`` value.
+    sweep_duration : float
+        Length of each sweep run.
+    clock_gamma, clock_duration : float
+        The run of Figs. 1 and 2b and of the animation.
+    snapshot_interval : float
+        Interval between snapshots of that run.
+    spectrum_gamma : float
+        The long run of Fig. 2a right.
+    spectrum_duration : float or None
+        Its length in time ...
+    spectrum_collisions : int or None
+        ... or in disc--disc collisions (the paper: ``5e8``); whichever comes first.
+    sample_interval : float
+        Sampling interval of every run's time series.
+    model_t_end : float
+        Length of the model's trajectory in Fig. 2b (model time units).
+    fig3 : dict
+        Keyword arguments of :func:`granular_clock.plots.paper.plot_fig3`
+        (``bifurcation`` and ``phase`` dicts for the model's plot functions).
+    animation : bool
+        Also write ``clock.gif`` of the Fig. 1 run.
+    animation_frames : int
+        At most this many frames in the animation.
+    workers : int
+        Processes running the simulations at once.
+    seed : int
+        Seed of the first run; the others count up from it.
+    """
+
+    name: str
+    base: SimulationConfig = field(default_factory=lambda: SimulationConfig())
+    sweep_gammas: tuple[float, ...] = (0.3, 0.45, 0.58, 0.7, 0.9, 1.2)
+    sweep_replicas: int = 1
+    sweep_duration: float = 10000.0
+    clock_gamma: float = 0.58
+    clock_duration: float = 10000.0
+    snapshot_interval: float = 50.0
+    spectrum_gamma: float = 0.48
+    spectrum_duration: float | None = 30000.0
+    spectrum_collisions: int | None = None
+    sample_interval: float = 5.0
+    model_t_end: float = 600.0
+    fig3: dict = field(default_factory=dict)
+    animation: bool = True
+    animation_frames: int = 200
+    workers: int = 2
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.sweep_gammas:
+            raise UserInputError("sweep_gammas must list at least one gamma, got none")
+        for key in ("sweep_replicas", "workers", "animation_frames"):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise UserInputError(f"{key} must be a positive integer, got {value!r}")
+        if self.spectrum_duration is None and self.spectrum_collisions is None:
+            raise UserInputError("give spectrum_duration or spectrum_collisions; got neither")
+
+    def replace(self, **changes: Any) -> ReproducePlan:
+        """A copy with some fields changed."""
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise UserInputError(f"unknown plan fields: {sorted(unknown)}")
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        out["base"] = self.base.to_dict()
+        out["sweep_gammas"] = list(self.sweep_gammas)
+        return out
+
+    # -- the runs ---------------------------------------------------------------------
+    def _run_config(self, gamma: float, seed: int, **changes: Any) -> SimulationConfig:
+        return self.base.replace(gamma=float(gamma), seed=int(seed),
+                                 sample_interval=self.sample_interval,
+                                 checkpoint_interval=30.0, snapshot_interval=None,
+                                 collisions=None, **changes)
+
+    def clock_config(self) -> SimulationConfig:
+        """The run of Figs. 1 and 2b: Fig. 1a start, with snapshots."""
+        return self._run_config(self.clock_gamma, self.seed, duration=self.clock_duration) \
+            .replace(snapshot_interval=self.snapshot_interval)
+
+    def spectrum_config(self) -> SimulationConfig:
+        """The long run of Fig. 2a right."""
+        return self._run_config(self.spectrum_gamma, self.seed + 1,
+                                duration=self.spectrum_duration).replace(
+            collisions=self.spectrum_collisions)
+
+    def sweep_base(self) -> SimulationConfig:
+        """The shared configuration of the sweep points."""
+        return self._run_config(self.sweep_gammas[0], self.seed + 100,
+                                duration=self.sweep_duration)
+
+    def sweep_values_and_seeds(self) -> tuple[list[float], list[int]]:
+        """``gamma`` and seed of each sweep point (replicas get consecutive seeds)."""
+        values, seeds = [], []
+        for i, gamma in enumerate(self.sweep_gammas):
+            for r in range(self.sweep_replicas):
+                values.append(float(gamma))
+                seeds.append(self.seed + 100 + i * self.sweep_replicas + r)
+        return values, seeds
+
+
+def _tiny_species() -> tuple[Species, Species]:
+    return (Species("small", 60, 1.0), Species("big", 12, 4.0))
+
+
+#: The plans of ``granular-clock reproduce``: ``quick`` (default), ``full`` (the
+#: paper's scale) and ``tiny`` (a seconds-long test of the pipeline, not physics).
+PRESETS: dict[str, ReproducePlan] = {
+    "quick": ReproducePlan("quick"),
+    "full": ReproducePlan(
+        "full",
+        sweep_gammas=tuple(round(0.30 + 0.05 * i, 2) for i in range(19)),  # 0.30 .. 1.20
+        sweep_replicas=2,
+        sweep_duration=100000.0,
+        clock_duration=40000.0,
+        snapshot_interval=25.0,
+        spectrum_duration=None,
+        spectrum_collisions=500_000_000,
+        model_t_end=800.0,
+        animation_frames=600,
+    ),
+    "tiny": ReproducePlan(
+        "tiny",
+        base=SimulationConfig(species=_tiny_species(), W=40.0, H=40.0),
+        sweep_gammas=(0.5, 1.0),
+        sweep_duration=100.0,
+        clock_duration=120.0,
+        snapshot_interval=10.0,
+        spectrum_duration=200.0,
+        sample_interval=1.0,
+        model_t_end=200.0,
+        animation_frames=5,
+        workers=1,
+    ),
+}
+
+
+def get_plan(preset: str | ReproducePlan, **changes: Any) -> ReproducePlan:
+    """A preset by name (or a plan), with some fields changed."""
+    if isinstance(preset, ReproducePlan):
+        plan = preset
+    else:
+        if preset not in PRESETS:
+            raise UserInputError(f"preset must be one of {sorted(PRESETS)}, got {preset!r}")
+        plan = PRESETS[preset]
+    changes = {k: v for k, v in changes.items() if v is not None}
+    return plan.replace(**changes) if changes else plan
+
+
+# ------------------------------------------------------------------------------- tasks
+def _same_run(a: SimulationConfig, b: SimulationConfig) -> bool:
+    da = {k: v for k, v in a.to_dict().items() if k != "checkpoint_interval"}
+    db = {k: v for k, v in b.to_dict().items() if k != "checkpoint_interval"}
+    return da == db
+
+
+def run_state(path: Path, config: SimulationConfig) -> str:
+    """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file.
+
+    A file of another configuration is refused (:class:`UserInputError`), never
+    overwritten.
+    """
+    if not path.exists():
+        return "missing"
+    from granular_clock.io import read_root_attrs, read_run
+
+    try:
+        attrs = read_root_attrs(path)
+    except (FileFormatError, OSError):
+        return "missing"  # a torn file of a killed first write: start again
+    saved = read_run(path).config
+    if not _same_run(saved, config):
+        raise UserInputError(
+            f"{str(path)!r} holds a run of another configuration than this plan; "
+            "remove it or use another output folder"
+        )
+    return "complete" if bool(attrs.get("complete")) else "checkpoint"
+
+
+def run_single(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Run, resume or read back one planned run (a process-pool worker).
+
+    Parameters
+    ----------
+    task : mapping
+        ``config`` (dict of a :class:`SimulationConfig`), ``path``, ``label``.
+
+    Returns
+    -------
+    dict
+        ``label``, ``path``, ``status`` (``run``, ``resumed``, ``read``),
+        ``wall_seconds``, ``collisions``, ``t_end``.
+    """
+    from granular_clock.md.run import simulate
+
+    config = SimulationConfig.from_dict(task["config"])
+    path = Path(task["path"])
+    state = run_state(path, config)
+    started = time.perf_counter()
+    if state == "complete":
+        return {"label": task["label"], "path": str(path), "status": "read",
+                "wall_seconds": 0.0}
+    result = simulate(config, out=path, resume=state == "checkpoint", handle_signals=False)
+    return {
+        "label": task["label"],
+        "path": str(path),
+        "status": "resumed" if state == "checkpoint" else "run",
+        "wall_seconds": time.perf_counter() - started,
+        "collisions": int(result.timeseries["collisions"][-1]),
+        "t_end": float(result.final["t"]),
+    }
+
+
+def _run_sweep_point(task: Mapping[str, Any]) -> dict[str, Any]:
+    from granular_clock.analysis.sweep import run_point
+
+    started = time.perf_counter()
+    row = run_point(task["point"])
+    return {"label": task["label"], "path": task["point"]["path"], "status": row["status"],
+            "wall_seconds": time.perf_counter() - started, "collisions": row["collisions"],
+            "t_end": row["t_end"]}
+
+
+def _dispatch(task: Mapping[str, Any]) -> dict[str, Any]:
+    return _run_sweep_point(task) if "point" in task else run_single(task)
+
+
+def _estimated_length(config: SimulationConfig) -> float:
+    if config.duration is not None:
+        return config.duration
+    return float(config.collisions or 0) / 500.0  # ~500 collisions per time unit
+
+
+# --------------------------------------------------------------------------- reproduce
+class _Log:
+    def __init__(self, stream: Any) -> None:
+        self.stream = stream
+        self.started = time.perf_counter()
+
+    def __call__(self, message: str) -> None:
+        if self.stream is not None:
+            elapsed = time.perf_counter() - self.started
+            print(f"[{elapsed:7.1f} s] {message}", file=self.stream, flush=True)
+
+
+def _run_tasks(tasks: list[dict[str, Any]], workers: int, log: Callable[[str], None],
+               progress: bool) -> list[dict[str, Any]]:
+    """Run the tasks, longest first, on ``workers`` processes (in-process if 1)."""
+    from tqdm import tqdm
+
+    tasks = sorted(tasks, key=lambda t: -t["length"])
+    done: list[dict[str, Any]] = []
+    total = sum(t["length"] for t in tasks)
+    bar = tqdm(total=total, unit="t", desc="simulations", dynamic_ncols=True,
+               disable=not (progress and sys.stderr.isatty()),
+               bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} time units [{elapsed}<{remaining}]")
+
+    def finished(task: Mapping[str, Any], info: dict[str, Any]) -> None:
+        done.append(info)
+        bar.update(task["length"])
+        log(f"{info['label']}: {info['status']} in {info['wall_seconds']:.0f} s")
+
+    try:
+        if workers == 1:
+            for task in tasks:
+                log(f"{task['label']}: starting")
+                finished(task, _dispatch(task))
+        else:
+            with cf.ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
+                futures = {pool.submit(_dispatch, task): task for task in tasks}
+                log(f"{len(tasks)} simulations on {min(workers, len(tasks))} processes")
+                for future in cf.as_completed(futures):
+                    finished(futures[future], future.result())
+    finally:
+        bar.close()
+    return done
+
+
+def reproduce(
+    out_dir: str | Path,
+    preset: str | ReproducePlan = "quick",
+    *,
+    progress: bool = True,
+    log_stream: Any = sys.stderr,
+    **changes: Any,
+) -> dict[str, Any]:
+    """Run everything the paper's figures need and write figures and data to ``out_dir``.
+
+    Parameters
+    ----------
+    out_dir : path
+        Output folder (created); see the module docstring for its layout.
+    preset : {"quick", "full", "tiny"} or ReproducePlan
+        The plan (:data:`PRESETS`).
+    progress : bool
+        A progress bar over the simulations (on a terminal).
+    log_stream : file or None
+        Where one line per step goes (default stderr); ``None`` is silent.
+    **changes
+        Fields of :class:`ReproducePlan` to change (``workers=1``...).
+
+    Returns
+    -------
+    dict
+        The summary also written to ``summary.json``: ``plan``, ``timings``,
+        ``runs``, ``figures`` (file names), ``missing`` (figures that could not be
+        drawn, with the reason), and per-figure data.
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plan = get_plan(preset, **changes)
+    log = _Log(log_stream)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise UserInputError(f"output {str(out)!r} exists and is not a folder")
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    sweep_dir = out / "sweep"
+    timings: dict[str, float] = {}
+    started = time.perf_counter()
+    log(f"reproduce ({plan.name}) into {out}")
+
+    # -- simulations --------------------------------------------------------------------
+    from granular_clock.analysis.sweep import point_filename, run_sweep
+
+    clock_cfg, spectrum_cfg = plan.clock_config(), plan.spectrum_config()
+    clock_path = out / "runs" / f"clock_gamma={plan.clock_gamma:g}.h5"
+    spectrum_path = out / "runs" / f"spectrum_gamma={plan.spectrum_gamma:g}.h5"
+    tasks: list[dict[str, Any]] = [
+        {"label": f"clock run gamma={plan.clock_gamma:g}", "config": clock_cfg.to_dict(),
+         "path": str(clock_path.resolve()), "length": _estimated_length(clock_cfg)},
+        {"label": f"spectrum run gamma={plan.spectrum_gamma:g}",
+         "config": spectrum_cfg.to_dict(), "path": str(spectrum_path.resolve()),
+         "length": _estimated_length(spectrum_cfg)},
+    ]
+    sweep_base = plan.sweep_base()
+    values, seeds = plan.sweep_values_and_seeds()
+    sweep_dir.mkdir(exist_ok=True)
+    for value, seed in zip(values, seeds, strict=True):
+        config = sweep_base.replace(gamma=value, seed=seed)
+        path = sweep_dir / point_filename("gamma", value, seed)
+        if run_state(path, config) == "complete":
+            continue
+        tasks.append({
+            "label": f"sweep gamma={value:g} seed={seed}",
+            "length": _estimated_length(config),
+            "point": {"config": config.to_dict(), "path": str(path.resolve()),
+                      "parameter": "gamma", "value": value, "seed": seed,
+                      "analyze_kwargs": {}},
+        })
+    runs = _run_tasks(tasks, plan.workers, log, progress)
+    timings["simulations"] = time.perf_counter() - started
+
+    # the sweep's table: every point is complete now, so run_sweep only reads them back
+    t0 = time.perf_counter()
+    sweep = run_sweep(sweep_base, "gamma", values, out_dir=sweep_dir, seeds=seeds,
+                      max_workers=1, progress=False)
+    sweep.to_csv(out / SWEEP_CSV)
+    timings["sweep_table"] = time.perf_counter() - t0
+    log(f"sweep table: {len(sweep.rows)} points -> {SWEEP_CSV}")
+
+    # -- figures ------------------------------------------------------------------------
+    from granular_clock.analysis.summary import analyze_signal
+    from granular_clock.io import read_run
+    from granular_clock.plots import paper
+    from granular_clock.plots.snapshots import plot_fig1
+
+    figures: list[str] = []
+    missing: dict[str, str] = {}
+    summary: dict[str, Any] = {"plan": plan.to_dict(), "runs": runs, "figures": figures,
+                               "missing": missing, "timings": timings}
+
+    def save(fig: Any, name: str) -> None:
+        fig.savefig(out / name, dpi=130)
+        plt.close(fig)
+        figures.append(name)
+        log(f"wrote {name}")
+
+    t0 = time.perf_counter()
+    clock = read_run(clock_path)
+    spectrum_run = read_run(spectrum_path)
+    names = clock.species_names
+    fig = plot_fig1(clock)
+    summary["fig1"] = {"run": str(clock_path.relative_to(out)), "times": fig.fig1_times}
+    save(fig, "fig1_snapshots.png")
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    paper.plot_fig2a_bifurcation(sweep.table, ax=ax)
+    save(fig, "fig2a_bifurcation.png")
+    summary["fig2a_bifurcation"] = {"table": SWEEP_CSV, "sweep": "sweep/sweep.json"}
+
+    ts = spectrum_run.timeseries
+    collisions = int(ts["collisions"][-1])
+    fig, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    _, spec_summary = paper.plot_fig2a_spectrum(
+        ts["t"], ts["n_left"], ax=ax, species_names=names, gamma=plan.spectrum_gamma,
+        collisions=collisions)
+    save(fig, "fig2a_spectrum.png")
+    _write_spectrum_csv(out / "fig2a_spectrum.csv", ts["t"], ts["n_left"], names,
+                        spec_summary["t_min"])
+    summary["fig2a_spectrum"] = {"run": str(spectrum_path.relative_to(out)),
+                                 "collisions": collisions, **spec_summary,
+                                 "data": "fig2a_spectrum.csv"}
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.0), constrained_layout=True)
+    paper.plot_fig2a_bifurcation(sweep.table, ax=axes[0])
+    paper.plot_fig2a_spectrum(ts["t"], ts["n_left"], ax=axes[1], species_names=names,
+                              gamma=plan.spectrum_gamma, collisions=collisions)
+    save(fig, "fig2a.png")
+
+    model_run = paper.model_fig2b(plan.model_t_end)
+    fig = paper.plot_fig2b(clock.timeseries["t"], clock.timeseries["n_left"], model_run,
+                           species_names=names, gamma=plan.clock_gamma)
+    save(fig, "fig2b_timeseries.png")
+    np.savetxt(out / "fig2b_model.csv", np.column_stack([model_run.t, model_run.y]),
+               delimiter=",", header="t,n,m,s_L,s_R", comments="")
+    summary["fig2b"] = {"run": str(clock_path.relative_to(out)), "model": paper.FIG2B_MODEL,
+                        "model_data": "fig2b_model.csv"}
+    timings["figures_1_2"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    try:
+        save(paper.plot_fig3(**plan.fig3), "fig3_model.png")
+        summary["fig3"] = {"model": {"lam": 0.1, "R": 3.0}, "options": plan.fig3}
+    except (ImportError, AttributeError) as exc:
+        missing["fig3_model.png"] = f"model plots not available: {exc}"
+        log(f"fig3_model.png skipped: {exc}")
+        plt.close("all")
+    timings["figure_3"] = time.perf_counter() - t0
+
+    if plan.animation:
+        t0 = time.perf_counter()
+        from granular_clock.plots.animation import animate_run
+
+        animate_run(clock, out / ANIMATION_FILE, fps=10, max_frames=plan.animation_frames)
+        figures.append(ANIMATION_FILE)
+        timings["animation"] = time.perf_counter() - t0
+        log(f"wrote {ANIMATION_FILE}")
+
+    # -- analyses for the record ----------------------------------------------------------
+    for key, run in (("clock", clock), ("spectrum", spectrum_run)):
+        tsr = run.timeseries
+        try:
+            summary[f"analysis_{key}"] = analyze_signal(
+                tsr["t"], tsr["n_left"], temperature=tsr["temperature"],
+                mean_height=tsr["mean_height"], species_names=run.species_names)
+        except UserInputError as exc:  # too short a record to analyse
+            summary[f"analysis_{key}"] = {"error": str(exc)}
+    summary["sweep_rows"] = sweep.rows
+    timings["total"] = time.perf_counter() - started
+    (out / SUMMARY_FILE).write_text(json.dumps(_jsonable(summary), indent=1) + "\n")
+    log(f"done in {timings['total']:.0f} s: {len(figures)} figures, summary in {SUMMARY_FILE}")
+    return summary
+
+
+def _write_spectrum_csv(path: Path, t: Any, n_left: Any, names: Sequence[str],
+                        t_min: float) -> None:
+    from granular_clock.analysis import Spectrum, stationary_part
+
+    ts, xs, _ = stationary_part(np.asarray(t), np.asarray(n_left), t_min=t_min)
+    columns, header = [], ["frequency"]
+    for s, name in enumerate(names):
+        spectrum = Spectrum().compute(ts, xs[:, s])
+        if not columns:
+            columns.append(spectrum.frequency)
+        columns.append(spectrum.power)
+        header.append(f"power_{name}")
+    np.savetxt(path, np.column_stack(columns), delimiter=",", header=",".join(header),
+               comments="")
+
+
+def _jsonable(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, Path):
+        return str(value)
+    return value
