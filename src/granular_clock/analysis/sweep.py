@@ -1,0 +1,620 @@
+"""Parameter sweeps: many independent runs, one per parameter value, in parallel.
+
+:func:`run_sweep` runs one event-driven simulation per point (a parameter value
+and a seed), each into its own file of ``out_dir``, through the
+:mod:`concurrent.futures` interface: local processes by default
+(:class:`~concurrent.futures.ProcessPoolExecutor`), or a Dask cluster when given
+the scheduler's address.  Each worker simulates, analyses the run with
+:func:`~granular_clock.analysis.summary.analyze_signal` and returns one row of
+the sweep's table::
+
+    base = SimulationConfig(duration=5000.0)
+    result = run_sweep(base, "gamma", [0.45, 0.5, 0.55, 0.6], out_dir="sweep")
+    result.table            # pandas DataFrame, one row per point
+    result.plot()           # bifurcation diagram (paper, Fig. 2a left)
+
+A sweep folder holds ``sweep.json`` (the manifest: parameter, values, seeds,
+base configuration; plus the rows once known) and one run file per point,
+``<parameter>=<value>_seed<seed>.h5``.  Running the same sweep again resumes it:
+finished points are read back, points with a checkpoint are resumed, the others
+are started.  A different sweep in the same folder is refused.  See
+``docs/sweeps.md``.
+
+:func:`one_component_sweep` is the one-component Maxwell demon (paper, section
+2): a single species, swept in ``gamma``, whose asymmetry ``|n - 1/2|`` is the
+order parameter of the Eggers pitchfork.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from granular_clock.config import SimulationConfig, Species
+from granular_clock.errors import FileFormatError, UserInputError
+
+#: Name of the manifest in a sweep folder.
+MANIFEST = "sweep.json"
+MANIFEST_FORMAT = "granular_clock.sweep"
+MANIFEST_VERSION = 1
+
+#: Fields that cannot be swept: ``species`` is not a scalar, ``seed`` is per point.
+NOT_SWEEPABLE = ("species", "seed")
+
+#: Seconds to wait for a Dask scheduler to answer.
+CONNECT_TIMEOUT = 30.0
+
+#: Config fields allowed to differ between a sweep's manifest and a rerun.
+IGNORED_ON_RESUME = ("checkpoint_interval",)
+
+
+def sweepable_parameters() -> list[str]:
+    """Names of the :class:`SimulationConfig` fields :func:`run_sweep` accepts."""
+    return [f.name for f in dataclasses.fields(SimulationConfig) if f.name not in NOT_SWEEPABLE]
+
+
+def format_value(value: Any) -> str:
+    """The text of a parameter value in file names (``0.5``, ``1e-05``, ``None``)."""
+    if value is None:
+        return "None"
+    if isinstance(value, float):
+        return format(value, ".12g")
+    return str(value)
+
+
+def point_filename(parameter: str, value: Any, seed: int) -> str:
+    """``<parameter>=<value>_seed<seed>.h5``."""
+    return f"{parameter}={format_value(value)}_seed{seed}.h5"
+
+
+def _plain(value: Any) -> Any:
+    """A numpy scalar as the Python scalar (JSON-able)."""
+    return value.item() if hasattr(value, "item") and not isinstance(value, str) else value
+
+
+def _finite(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+# ---------------------------------------------------------------------------- results
+@dataclass
+class SweepResult:
+    """The outcome of a sweep: one row per point.
+
+    Attributes
+    ----------
+    parameter : str
+        The swept :class:`SimulationConfig` field.
+    values : list
+        Parameter value of each point, in the order given.
+    seeds : list of int
+        Seed of each point.
+    base : SimulationConfig
+        The configuration every point shares apart from ``parameter`` and ``seed``.
+    out_dir : Path
+        The sweep folder.
+    rows : list of dict
+        JSON-able row of each point (see :func:`run_sweep`), in point order.
+    """
+
+    parameter: str
+    values: list[Any]
+    seeds: list[int]
+    base: SimulationConfig
+    out_dir: Path
+    rows: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def species_names(self) -> list[str]:
+        return [s.name for s in self.base.species]
+
+    @property
+    def table(self):
+        """The rows as a :class:`pandas.DataFrame` (``None`` cells are NaN)."""
+        import pandas as pd
+
+        return pd.DataFrame(self.rows)
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write :attr:`table` as CSV; returns the path."""
+        path = Path(path)
+        self.table.to_csv(path, index=False)
+        return path
+
+    def manifest(self) -> dict[str, Any]:
+        """The JSON-able description of the sweep (without the rows)."""
+        return {
+            "format": MANIFEST_FORMAT,
+            "version": MANIFEST_VERSION,
+            "parameter": self.parameter,
+            "values": list(self.values),
+            "seeds": list(self.seeds),
+            "files": [point_filename(self.parameter, v, s)
+                      for v, s in zip(self.values, self.seeds, strict=True)],
+            "base": self.base.to_dict(),
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        return {**self.manifest(), "rows": list(self.rows)}
+
+    def to_json(self) -> str:
+        """Manifest and rows as one JSON object (NaN written as ``null``)."""
+        return json.dumps(self.to_dict(), indent=1, allow_nan=False)
+
+    def plot(self, ax=None, **kwargs: Any):
+        """Bifurcation diagram: oscillation amplitude and ``A_asym`` against the parameter.
+
+        See :func:`granular_clock.plots.sweep.plot_bifurcation`; returns the axes.
+        """
+        from granular_clock.plots.sweep import plot_bifurcation
+
+        return plot_bifurcation(self, ax=ax, **kwargs)
+
+    @classmethod
+    def load(cls, out_dir: str | Path) -> SweepResult:
+        """Read a sweep folder's ``sweep.json`` (rows known so far)."""
+        out_dir = Path(out_dir)
+        data = _read_manifest(out_dir / MANIFEST)
+        if data is None:
+            raise UserInputError(f"{str(out_dir)!r} holds no {MANIFEST}: not a sweep folder")
+        return cls(
+            parameter=data["parameter"],
+            values=list(data["values"]),
+            seeds=[int(s) for s in data["seeds"]],
+            base=SimulationConfig.from_dict(data["base"]),
+            out_dir=out_dir,
+            rows=[r for r in data.get("rows", []) if r is not None],
+        )
+
+
+# ---------------------------------------------------------------------------- manifest
+def _read_manifest(path: Path) -> dict[str, Any] | None:
+    if not path.exists():
+        return None
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise FileFormatError(f"{str(path)!r} is not a readable sweep manifest: {exc}") from exc
+    if not isinstance(data, dict) or data.get("format") != MANIFEST_FORMAT:
+        raise FileFormatError(f"{str(path)!r} is not a granular_clock sweep manifest")
+    return data
+
+
+def _comparable(manifest: Mapping[str, Any]) -> dict[str, Any]:
+    base = {k: v for k, v in manifest["base"].items() if k not in IGNORED_ON_RESUME}
+    return {
+        "parameter": manifest["parameter"],
+        "values": [_plain(v) for v in manifest["values"]],
+        "seeds": [int(s) for s in manifest["seeds"]],
+        "base": json.loads(json.dumps(base)),
+    }
+
+
+def _check_manifest(old: Mapping[str, Any], new: Mapping[str, Any], path: Path) -> None:
+    a, b = _comparable(old), _comparable(new)
+    if a == b:
+        return
+    diffs = []
+    for key in ("parameter", "values", "seeds"):
+        if a[key] != b[key]:
+            diffs.append(f"{key}: folder {a[key]!r} vs asked {b[key]!r}")
+    for key in sorted(set(a["base"]) | set(b["base"])):
+        if a["base"].get(key) != b["base"].get(key):
+            diffs.append(f"base {key}: folder {a['base'].get(key)!r} vs asked "
+                         f"{b['base'].get(key)!r}")
+    raise UserInputError(
+        f"{str(path)!r} belongs to a different sweep ({'; '.join(diffs[:3])}); "
+        "use another --out folder or the same sweep parameters"
+    )
+
+
+def _write_json(path: Path, data: Mapping[str, Any]) -> None:
+    from granular_clock.io import atomic_write
+
+    text = json.dumps(data, indent=1, allow_nan=False)
+    with atomic_write(path) as tmp:
+        tmp.write_text(text + "\n")
+
+
+# ---------------------------------------------------------------------------- worker
+def _file_status(path: Path) -> str:
+    """``"complete"``, ``"checkpoint"`` or ``"missing"`` (also for unreadable files)."""
+    if not path.exists():
+        return "missing"
+    from granular_clock.io import read_root_attrs
+
+    try:
+        attrs = read_root_attrs(path)
+    except (FileFormatError, OSError):
+        return "missing"
+    return "complete" if bool(attrs.get("complete")) else "checkpoint"
+
+
+def _same_run(a: SimulationConfig, b: SimulationConfig) -> bool:
+    da = {k: v for k, v in a.to_dict().items() if k not in IGNORED_ON_RESUME}
+    db = {k: v for k, v in b.to_dict().items() if k not in IGNORED_ON_RESUME}
+    return da == db
+
+
+def sweep_row(
+    analysis: Mapping[str, Any],
+    *,
+    parameter: str,
+    value: Any,
+    seed: int,
+    file: str,
+    species_names: Sequence[str],
+    collisions: int,
+    t_end: float,
+    status: str,
+    wall_seconds: float | None,
+) -> dict[str, Any]:
+    """The flat, JSON-able table row of one analysed point.
+
+    Columns: ``<parameter>``, ``seed``, ``file``, ``status``, ``regime``,
+    ``asymmetry_<species>``, ``oscillation_<species>``, ``mean_<species>``,
+    ``period`` (spectral period of species 0), ``phase_lag_<species>`` (cycles
+    behind species 0, for the other species), ``temperature_ratio_<species>``
+    (over species 0), ``collisions``, ``t_end``, ``wall_seconds``.
+    """
+    row: dict[str, Any] = {
+        parameter: _plain(value),
+        "seed": int(seed),
+        "file": file,
+        "status": status,
+        "regime": analysis["regime"],
+    }
+    for name in species_names:
+        row[f"asymmetry_{name}"] = analysis["asymmetry_amplitude"][name]
+    for name in species_names:
+        row[f"oscillation_{name}"] = analysis["oscillation_amplitude"][name]
+    for name in species_names:
+        row[f"mean_{name}"] = analysis["mean"][name]
+    row["period"] = analysis["period"][species_names[0]]
+    for name in species_names[1:]:
+        lag = analysis.get("phase_lag", {}).get(name)
+        row[f"phase_lag_{name}"] = None if lag is None else lag["cycles"]
+    for name in species_names[1:]:
+        row[f"temperature_ratio_{name}"] = analysis.get("temperature_ratio", {}).get(name)
+    row["collisions"] = int(collisions)
+    row["t_end"] = float(t_end)
+    row["wall_seconds"] = None if wall_seconds is None else float(wall_seconds)
+    return {k: _finite(v) for k, v in row.items()}
+
+
+def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
+    """Run (or resume, or read back) one sweep point and analyse it: the worker.
+
+    Parameters
+    ----------
+    task : mapping
+        ``config`` (dict of the point's :class:`SimulationConfig`), ``path`` (its
+        run file), ``parameter``, ``value``, ``seed``, ``analyze_kwargs``.
+        Plain data only, so that it pickles to any worker; the run file's folder
+        must be visible from the worker.
+
+    Returns
+    -------
+    dict
+        The table row (:func:`sweep_row`); ``status`` is ``"run"`` (started
+        fresh), ``"resumed"`` (continued from a checkpoint) or ``"read"`` (the
+        file was already complete; ``wall_seconds`` is then ``None``).
+    """
+    from granular_clock.analysis.summary import analyze_signal
+    from granular_clock.io import read_run
+    from granular_clock.md.run import simulate
+
+    config = SimulationConfig.from_dict(task["config"])
+    path = Path(task["path"])
+    state = _file_status(path)
+    wall: float | None
+    if state == "complete":
+        data = read_run(path)
+        if not _same_run(data.config, config):
+            raise UserInputError(
+                f"{str(path)!r} holds a run of another configuration than this sweep point"
+            )
+        timeseries, final_t, status, wall = data.timeseries, float(data.final["t"]), "read", None
+    else:
+        started = time.perf_counter()
+        result = simulate(config, out=path, resume=state == "checkpoint", handle_signals=False)
+        wall = time.perf_counter() - started
+        timeseries, final_t = result.timeseries, float(result.final["t"])
+        status = "resumed" if state == "checkpoint" else "run"
+    names = [s.name for s in config.species]
+    analysis = analyze_signal(
+        timeseries["t"],
+        timeseries["n_left"],
+        temperature=timeseries["temperature"],
+        mean_height=timeseries["mean_height"],
+        species_names=names,
+        **dict(task.get("analyze_kwargs") or {}),
+    )
+    return sweep_row(
+        analysis,
+        parameter=task["parameter"],
+        value=task["value"],
+        seed=task["seed"],
+        file=path.name,
+        species_names=names,
+        collisions=int(timeseries["collisions"][-1]),
+        t_end=final_t,
+        status=status,
+        wall_seconds=wall,
+    )
+
+
+# ---------------------------------------------------------------------------- sweep
+def _validate(
+    base: SimulationConfig, parameter: str, values: Iterable[Any], seeds: Sequence[int] | None
+) -> tuple[list[Any], list[int], list[SimulationConfig]]:
+    if not isinstance(base, SimulationConfig):
+        raise UserInputError(f"base must be a SimulationConfig, got {type(base).__name__}")
+    allowed = sweepable_parameters()
+    if parameter not in allowed:
+        raise UserInputError(
+            f"cannot sweep {parameter!r}: the parameter must be one of {', '.join(allowed)}"
+        )
+    if isinstance(values, str | bytes):
+        raise UserInputError(f"values must be a sequence of {parameter} values, got {values!r}")
+    values = [_plain(v) for v in values]
+    if not values:
+        raise UserInputError("values must list at least one parameter value, got none")
+    if seeds is None:
+        seeds = [base.seed + i for i in range(len(values))]
+    else:
+        seeds = [_plain(s) for s in seeds]
+        if len(seeds) != len(values):
+            raise UserInputError(
+                f"seeds must give one seed per value ({len(values)}), got {len(seeds)}"
+            )
+    pairs = [(format_value(v), s) for v, s in zip(values, seeds, strict=True)]
+    if len(set(pairs)) != len(pairs):
+        raise UserInputError(
+            f"each (value, seed) pair must be distinct, got {pairs}; give other seeds "
+            "for repeated values"
+        )
+    configs = [base.replace(**{parameter: v, "seed": s}) for v, s in zip(values, seeds,
+                                                                       strict=True)]
+    return values, [int(s) for s in seeds], configs
+
+
+def _executor(scheduler: str | None, max_workers: int | None, n_tasks: int):
+    """``(executor, client)``: local processes, or a Dask cluster's executor."""
+    if max_workers is not None and (isinstance(max_workers, bool)
+                                    or not isinstance(max_workers, int) or max_workers < 1):
+        raise UserInputError(f"max_workers must be a positive integer, got {max_workers!r}")
+    if scheduler is None:
+        workers = max_workers or os.cpu_count() or 1
+        return cf.ProcessPoolExecutor(max_workers=max(1, min(workers, n_tasks))), None
+    try:
+        from distributed import Client
+    except ImportError as exc:  # pragma: no cover - distributed is a dependency
+        raise UserInputError("a Dask scheduler needs the 'distributed' package") from exc
+    try:
+        if scheduler.endswith(".json") and Path(scheduler).exists():
+            client = Client(scheduler_file=scheduler, timeout=CONNECT_TIMEOUT)
+        else:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise UserInputError(f"cannot connect to the Dask scheduler {scheduler!r}: {exc}") from exc
+    return client.get_executor(pure=False), client
+
+
+def run_sweep(
+    base: SimulationConfig,
+    parameter: str = "gamma",
+    values: Iterable[Any] = (),
+    *,
+    out_dir: str | Path,
+    seeds: Sequence[int] | None = None,
+    scheduler: str | None = None,
+    max_workers: int | None = None,
+    progress: bool = True,
+    analyze_kwargs: Mapping[str, Any] | None = None,
+) -> SweepResult:
+    """Run one simulation per parameter value, in parallel, and tabulate the analysis.
+
+    Parameters
+    ----------
+    base : SimulationConfig
+        Shared configuration; each point changes ``parameter`` and ``seed``.
+    parameter : str
+        A :class:`SimulationConfig` field (default ``"gamma"``); not ``species``
+        or ``seed`` (see :func:`sweepable_parameters`).
+    values : iterable
+        Parameter value of each point.  A value may repeat with distinct seeds
+        (replicas).
+    out_dir : path
+        Sweep folder (created if missing): ``sweep.json`` plus one run file
+        ``<parameter>=<value>_seed<seed>.h5`` per point.  With a Dask cluster it
+        must be on a file system the workers see.
+    seeds : sequence of int, optional
+        Seed of each point; default ``base.seed + index``.
+    scheduler : str, optional
+        Address of a Dask scheduler (``"tcp://127.0.0.1:8786"``) or path of its
+        scheduler file (``*.json``); default: local processes.
+    max_workers : int, optional
+        Local processes (default ``os.cpu_count()``); ignored with a scheduler.
+    progress : bool
+        A progress bar over the points on stderr (only if it is a terminal).
+    analyze_kwargs : mapping, optional
+        Extra keyword arguments of
+        :func:`~granular_clock.analysis.summary.analyze_signal` (``t_min``...).
+
+    Returns
+    -------
+    SweepResult
+        Rows in point order: ``<parameter>``, ``seed``, ``file``, ``status``
+        (``run``, ``resumed`` or ``read``), ``regime``, ``asymmetry_<species>``,
+        ``oscillation_<species>``, ``mean_<species>``, ``period``,
+        ``phase_lag_<species>``, ``temperature_ratio_<species>``,
+        ``collisions``, ``t_end``, ``wall_seconds`` (of this session; ``None``
+        for points read back).
+
+    Raises
+    ------
+    UserInputError
+        Unknown parameter, bad values or seeds, ``out_dir`` holding another
+        sweep, unreachable scheduler.  A failing point raises its error after
+        the other points have finished (their rows are saved in the manifest).
+    """
+    values, seeds, configs = _validate(base, parameter, values, seeds)
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise UserInputError(f"out_dir {str(out_dir)!r} exists and is not a folder")
+    analyze_kwargs = dict(analyze_kwargs or {})
+    try:
+        json.dumps(analyze_kwargs)
+    except TypeError as exc:
+        raise UserInputError(f"analyze_kwargs must be JSON-able, got {analyze_kwargs!r}") from exc
+
+    result = SweepResult(parameter, values, seeds, base, out_dir)
+    manifest_path = out_dir / MANIFEST
+    manifest = result.manifest()
+    old = _read_manifest(manifest_path)
+    if old is not None:
+        _check_manifest(old, manifest, manifest_path)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any] | None] = [None] * len(values)
+    _write_json(manifest_path, {**manifest, "rows": rows})
+
+    tasks = [
+        {
+            "config": config.to_dict(),
+            "path": str((out_dir / name).resolve()),
+            "parameter": parameter,
+            "value": value,
+            "seed": seed,
+            "analyze_kwargs": analyze_kwargs,
+        }
+        for config, name, value, seed in zip(configs, manifest["files"], values, seeds,
+                                              strict=True)
+    ]
+    from tqdm import tqdm
+
+    bar = tqdm(total=len(tasks), unit="run", desc=f"sweep {parameter}", dynamic_ncols=True,
+               disable=not (progress and sys.stderr.isatty()))
+    executor, client = _executor(scheduler, max_workers, len(tasks))
+    errors: list[tuple[int, BaseException]] = []
+    try:
+        futures = {executor.submit(run_point, task): i for i, task in enumerate(tasks)}
+        try:
+            for future in cf.as_completed(futures):
+                i = futures[future]
+                try:
+                    rows[i] = future.result()
+                except Exception as exc:  # noqa: BLE001 - reported after the others
+                    errors.append((i, exc))
+                else:
+                    _write_json(manifest_path, {**manifest, "rows": rows})
+                bar.update(1)
+        except BaseException:
+            for future in futures:
+                future.cancel()
+            raise
+    finally:
+        bar.close()
+        if client is None:
+            executor.shutdown(wait=True, cancel_futures=True)
+        else:
+            executor.shutdown(wait=False)
+        if client is not None:
+            client.close()
+    if errors:
+        i, exc = errors[0]
+        if isinstance(exc, UserInputError):
+            raise exc
+        raise RuntimeError(
+            f"{len(errors)} sweep point(s) failed; first: {manifest['files'][i]}: "
+            f"{type(exc).__name__}: {exc}"
+        ) from exc
+    result.rows = [r for r in rows if r is not None]
+    return result
+
+
+# ---------------------------------------------------------------------------- demon
+#: Default system of :func:`one_component_sweep` (see ``docs/sweeps.md``).
+ONE_COMPONENT_SPECIES = Species("disc", 300, 1.0)
+
+
+def one_component_config(
+    *,
+    species: Species = ONE_COMPONENT_SPECIES,
+    W: float = 40.0,
+    H: float = 40.0,
+    alpha: float = 0.95,
+    duration: float = 2000.0,
+    sample_interval: float = 2.0,
+    seed: int = 0,
+    **changes: Any,
+) -> SimulationConfig:
+    """The one-component Maxwell demon: one species, started uniform over the box.
+
+    ``initial="random"``, so any asymmetry is spontaneous (the ``segregated``
+    start would put every disc in box L).  Extra keyword arguments are other
+    :class:`SimulationConfig` fields.
+    """
+    return SimulationConfig(
+        species=(species,), W=W, H=H, alpha=alpha, duration=duration,
+        sample_interval=sample_interval, seed=seed, initial="random", **changes,
+    )
+
+
+def one_component_sweep(
+    gammas: Iterable[float],
+    *,
+    out_dir: str | Path,
+    base: SimulationConfig | None = None,
+    t_min: float | None = None,
+    **kwargs: Any,
+) -> SweepResult:
+    """Sweep ``gamma`` for the one-component demon; asymmetry ``|n - 1/2|`` per point.
+
+    Parameters
+    ----------
+    gammas : iterable of float
+        Energy inputs.
+    out_dir : path
+        Sweep folder.
+    base : SimulationConfig, optional
+        Single-species configuration; default :func:`one_component_config`.
+    t_min : float, optional
+        Start of the stationary part; default half the run (the symmetry
+        breaking's transient is slow and ``analyze_signal``'s automatic choice
+        is tuned to the two-species clock).
+    **kwargs
+        Passed to :func:`run_sweep` (``seeds``, ``scheduler``, ``max_workers``,
+        ``progress``).
+
+    Returns
+    -------
+    SweepResult
+        Column ``asymmetry_<name>`` is ``A_asym = <|n - 1/2|>``; draw it beside
+        the Eggers pitchfork with
+        :func:`granular_clock.plots.sweep.plot_one_component`.
+    """
+    base = one_component_config() if base is None else base
+    if len(base.species) != 1:
+        raise UserInputError(
+            f"the one-component demon needs a single species, got {len(base.species)}"
+        )
+    if t_min is None and base.duration is not None:
+        # half the run, but at least 32 samples of stationary part when possible
+        t_min = max(0.0, min(0.5 * base.duration, base.duration - 32 * base.sample_interval))
+    analyze = dict(kwargs.pop("analyze_kwargs", None) or {})
+    if t_min is not None:
+        analyze["t_min"] = float(t_min)
+    return run_sweep(base, "gamma", list(gammas), out_dir=out_dir, analyze_kwargs=analyze,
+                     **kwargs)
