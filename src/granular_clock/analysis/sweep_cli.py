@@ -1,0 +1,175 @@
+"""``granular-clock sweep``: a parameter sweep on local processes or a Dask cluster.
+
+Example::
+
+    granular-clock sweep --param gamma --range 0.4 0.7 7 --duration 5000 --out sweep/
+    granular-clock sweep --param gamma --values 0.5,0.6 --scheduler tcp://host:8786 --out s/
+
+Writes ``DIR/sweep.csv``, ``DIR/sweep.json`` and ``DIR/bifurcation.png`` and
+prints the table (or JSON with ``--json``).  Rerunning the same command resumes
+an interrupted sweep.  See ``docs/sweeps.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+from granular_clock.errors import UserInputError
+
+#: Columns printed by default (those present in the table).
+_SHOWN = ("seed", "status", "regime", "asymmetry_", "oscillation_", "period", "phase_lag_",
+          "temperature_ratio_", "collisions", "wall_seconds")
+
+
+def register(subparsers: Any) -> None:
+    """Add the ``sweep`` sub-command."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="parameter sweep: one run per value, in parallel, tabulated",
+        description=(
+            "Run one simulation per value of a configuration parameter (gamma by default), "
+            "each into its own file of --out, on local processes or a Dask cluster "
+            "(--scheduler), analyse each run and tabulate regime, amplitudes, period, "
+            "phase lag and temperature ratio. Rerun the same command to resume an "
+            "interrupted sweep. Writes DIR/sweep.csv, DIR/sweep.json, DIR/bifurcation.png."
+        ),
+    )
+    p.add_argument("--param", default="gamma", metavar="NAME",
+                   help="configuration field to sweep (default gamma)")
+    group = p.add_mutually_exclusive_group(required=True)
+    group.add_argument("--values", metavar="V1,V2,...", help="comma-separated values")
+    group.add_argument("--range", nargs=3, metavar=("START", "STOP", "NUM"),
+                       help="NUM evenly spaced values from START to STOP (inclusive)")
+    p.add_argument("--out", required=True, metavar="DIR", help="sweep folder")
+    p.add_argument("--config", metavar="TOML", help="base configuration file")
+    p.add_argument("--duration", type=float, help="simulated time of each run")
+    p.add_argument("--collisions", type=int, help="disc-disc collisions of each run")
+    p.add_argument("--seed", type=int, help="seed of the first point (the others: +1, +2...)")
+    p.add_argument("--gamma", type=float, help="energy input, when not swept (0.58)")
+    p.add_argument("--alpha", type=float, help="restitution coefficient (0.95)")
+    p.add_argument("--t-c", dest="t_c", type=float, help="TC-model time t_c (1e-5)")
+    p.add_argument("--W", "--width", dest="W", type=float, help="box width (200)")
+    p.add_argument("--H", "--height", dest="H", type=float, help="box height (185)")
+    p.add_argument("--size-ratio", type=float, help="diameter of the big discs (8)")
+    p.add_argument("--n-small", type=int, help="number of small discs (500)")
+    p.add_argument("--n-big", type=int, help="number of big discs (100)")
+    p.add_argument("--sample-interval", dest="sample_interval", type=float,
+                   help="interval of the sampling time grid (5)")
+    p.add_argument("--checkpoint-interval", dest="checkpoint_interval", type=float,
+                   help="wall-clock seconds between checkpoints of each run (60)")
+    p.add_argument("--initial", choices=["segregated", "random"], help="initial state")
+    p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
+    p.add_argument("--t-min", type=float, default=None, metavar="T",
+                   help="start of the stationary part of each run (default: automatic)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="Dask scheduler address (tcp://host:port) or scheduler file (.json)")
+    p.add_argument("--workers", type=int, metavar="K",
+                   help="local worker processes (default: number of CPUs)")
+    p.add_argument("--json", action="store_true", help="print the sweep as one JSON object")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+    p.set_defaults(handler=sweep_command, snapshot_interval=None)
+
+
+def _number(text: str, what: str) -> int | float:
+    text = text.strip()
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        value = float(text)
+    except ValueError as exc:
+        raise UserInputError(f"{what}: {text!r} is not a number") from exc
+    if not math.isfinite(value):
+        raise UserInputError(f"{what}: {text!r} is not a finite number")
+    return value
+
+
+def parse_values(args: argparse.Namespace, base) -> list[Any]:
+    """The swept values of ``--values`` or ``--range``, typed like the field."""
+    if args.values is not None:
+        items = [v for v in args.values.split(",") if v.strip()]
+        if not items:
+            raise UserInputError(f"--values: no values in {args.values!r}")
+        field_value = getattr(base, args.param, None)
+        if isinstance(field_value, str):
+            return [v.strip() for v in items]
+        return [_number(v, "--values") for v in items]
+    start, stop, num = args.range
+    start, stop = float(_number(start, "--range START")), float(_number(stop, "--range STOP"))
+    count = _number(num, "--range NUM")
+    if not isinstance(count, int) or count < 1:
+        raise UserInputError(f"--range NUM must be a positive integer, got {num!r}")
+    import numpy as np
+
+    values = [float(v) for v in np.linspace(start, stop, count)]
+    if isinstance(getattr(base, args.param, None), int) and not isinstance(
+        getattr(base, args.param, None), bool
+    ):
+        values = [round(v) for v in values]
+    return [round(v, 12) for v in values] if not isinstance(values[0], int) else values
+
+
+def _format(value: Any) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def format_table(result) -> str:
+    """Text table of a :class:`~granular_clock.analysis.sweep.SweepResult`."""
+    if not result.rows:
+        return "(no rows)"
+    columns = [result.parameter] + [
+        c for c in result.rows[0]
+        if c != result.parameter and any(c == s or (s.endswith("_") and c.startswith(s))
+                                         for s in _SHOWN)
+    ]
+    cells = [[_format(row.get(c)) for c in columns] for row in result.rows]
+    widths = [max(len(c), *(len(r[i]) for r in cells)) for i, c in enumerate(columns)]
+    lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True))]
+    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
+    return "\n".join(lines)
+
+
+def sweep_command(args: argparse.Namespace) -> int:
+    from granular_clock.analysis.sweep import run_sweep, sweepable_parameters
+    from granular_clock.md.commands import config_from_args
+
+    if args.param not in sweepable_parameters():
+        raise UserInputError(
+            f"--param {args.param!r}: must be one of {', '.join(sweepable_parameters())}"
+        )
+    if args.workers is not None and args.workers < 1:
+        raise UserInputError(f"--workers must be a positive integer, got {args.workers}")
+    base = config_from_args(args)
+    values = parse_values(args, base)
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserInputError(f"--out {str(out)!r} exists and is not a folder")
+    analyze_kwargs = {"t_min": args.t_min} if args.t_min is not None else None
+    result = run_sweep(
+        base, args.param, values, out_dir=out, scheduler=args.scheduler,
+        max_workers=args.workers, progress=not args.quiet, analyze_kwargs=analyze_kwargs,
+    )
+    result.to_csv(out / "sweep.csv")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ax = result.plot()
+    ax.figure.savefig(out / "bifurcation.png", dpi=120)
+    plt.close(ax.figure)
+    if args.json:
+        print(json.dumps(result.to_dict(), allow_nan=False))
+    elif not args.quiet:
+        print(format_table(result))
+        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {out / 'bifurcation.png'}")
+    return 0
