@@ -157,21 +157,22 @@ class ReproducePlan:
 
     # -- the runs ---------------------------------------------------------------------
     def _run_config(self, gamma: float, seed: int, **changes: Any) -> SimulationConfig:
-        return self.base.replace(gamma=float(gamma), seed=int(seed),
-                                 sample_interval=self.sample_interval,
-                                 checkpoint_interval=30.0, snapshot_interval=None,
-                                 collisions=None, **changes)
+        fields = {"gamma": float(gamma), "seed": int(seed),
+                  "sample_interval": self.sample_interval, "checkpoint_interval": 30.0,
+                  "snapshot_interval": None, "collisions": None}
+        fields.update(changes)
+        return self.base.replace(**fields)
 
     def clock_config(self) -> SimulationConfig:
         """The run of Figs. 1 and 2b: Fig. 1a start, with snapshots."""
-        return self._run_config(self.clock_gamma, self.seed, duration=self.clock_duration) \
-            .replace(snapshot_interval=self.snapshot_interval)
+        return self._run_config(self.clock_gamma, self.seed, duration=self.clock_duration,
+                                snapshot_interval=self.snapshot_interval)
 
     def spectrum_config(self) -> SimulationConfig:
         """The long run of Fig. 2a right."""
         return self._run_config(self.spectrum_gamma, self.seed + 1,
-                                duration=self.spectrum_duration).replace(
-            collisions=self.spectrum_collisions)
+                                duration=self.spectrum_duration,
+                                collisions=self.spectrum_collisions)
 
     def sweep_base(self) -> SimulationConfig:
         """The shared configuration of the sweep points."""

@@ -1,20 +1,14 @@
 """The paper's figures 2 and 3, from runs, a sweep table and the model.
 
-=============  ==============================================================
-function       paper figure
-=============  ==============================================================
-plot_fig2a_bifurcation   Fig. 2a left: oscillation amplitude and ``A_asym``
-                         against ``gamma`` (event-driven sweep)
-plot_fig2a_spectrum      Fig. 2a right: Fourier transform of the
-                         autocorrelation of ``n_i^L(t)`` of a long run at
-                         ``gamma = 0.48``, log scale, main peak and satellites
-plot_fig2b               Fig. 2b: ``n_i^L(t)`` of the simulation at
-                         ``gamma = 0.58`` beside the model's ``n, m`` at
-                         ``lam = 0.1, R = 3, A = 1.67``
-plot_fig3                Fig. 3: the model's bifurcation diagram in ``A`` and
-                         its phase diagram in ``(R, A)`` (drawn by
-                         :mod:`granular_clock.plots.model`)
-=============  ==============================================================
+- :func:`plot_fig2a_bifurcation` -- Fig. 2a left: oscillation amplitude and
+  ``A_asym`` against ``gamma`` (an event-driven sweep);
+- :func:`plot_fig2a_spectrum` -- Fig. 2a right: Fourier transform of the
+  autocorrelation of ``n_i^L(t)`` of a long run at ``gamma = 0.48``, log scale,
+  main peak and satellites marked;
+- :func:`plot_fig2b` -- Fig. 2b: ``n_i^L(t)`` of the simulation at ``gamma = 0.58``
+  beside the model's ``n, m`` at ``lam = 0.1, R = 3, A = 1.67``;
+- :func:`plot_fig3` -- Fig. 3: the model's bifurcation diagram in ``A`` and its
+  phase diagram in ``(R, A)`` (drawn by :mod:`granular_clock.plots.model`).
 
 Notation as in the paper: ``n_1^L`` and ``n_2^L`` are the fractions of small and
 big discs in box L (``n`` and ``m`` in the model), ``gamma = T_G / (m g H)``.
@@ -30,7 +24,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from granular_clock.errors import UserInputError
 from granular_clock.plots.snapshots import species_color
 
 #: The model's parameters of Fig. 2b (paper, caption).
@@ -39,7 +32,6 @@ FIG2B_MODEL = {"lam": 0.1, "R": 3.0, "A": 1.67}
 FIG2B_MODEL_T_END = 600.0
 
 _TIME_LABEL = r"time $t$ [$\sqrt{\sigma_1/g}$]"
-_MARKERS = ("o", "s", "^", "D")
 
 
 def _species_symbol(index: int) -> str:
@@ -47,85 +39,20 @@ def _species_symbol(index: int) -> str:
 
 
 # ---------------------------------------------------------------------- Fig. 2a left
-def _as_table(table: Any):
-    """A :class:`pandas.DataFrame` from a DataFrame, a SweepResult, rows or columns."""
-    import pandas as pd
-
-    if hasattr(table, "table") and not isinstance(table, pd.DataFrame):
-        table = table.table
-    if isinstance(table, pd.DataFrame):
-        return table
-    if isinstance(table, Mapping):
-        return pd.DataFrame(dict(table))
-    return pd.DataFrame(list(table))
-
-
-def _species_in_table(columns: Sequence[str]) -> list[str]:
-    return [c[len("oscillation_"):] for c in columns if c.startswith("oscillation_")]
-
-
-def bifurcation_points(table: Any, parameter: str = "gamma") -> dict[str, Any]:
-    """Mean and standard deviation over seeds of the amplitudes at each parameter value.
-
-    Parameters
-    ----------
-    table : DataFrame, SweepResult, mapping of columns or sequence of rows
-        With columns ``<parameter>``, ``oscillation_<species>`` and
-        ``asymmetry_<species>`` (the table of
-        :func:`granular_clock.analysis.sweep.run_sweep`).  A missing oscillation
-        amplitude (no complete cycle) counts as 0.
-    parameter : str
-        The swept column.
-
-    Returns
-    -------
-    dict
-        ``values`` [p]; for each species ``name``: ``oscillation_<name>``,
-        ``oscillation_<name>_std``, ``asymmetry_<name>``, ``asymmetry_<name>_std``
-        [p]; ``species``: the names; ``regime``: most frequent regime per value
-        (or ``None``).
-    """
-    df = _as_table(table)
-    if parameter not in df.columns:
-        raise UserInputError(
-            f"the sweep table has no column {parameter!r}; columns: {list(df.columns)}"
-        )
-    names = _species_in_table(list(df.columns))
-    if not names:
-        raise UserInputError(
-            "the sweep table has no oscillation_<species> columns; columns: "
-            f"{list(df.columns)}"
-        )
-    df = df.copy()
-    for name in names:
-        df[f"oscillation_{name}"] = df[f"oscillation_{name}"].astype(float).fillna(0.0)
-        df[f"asymmetry_{name}"] = df[f"asymmetry_{name}"].astype(float)
-    groups = df.groupby(parameter, sort=True)
-    out: dict[str, Any] = {"values": np.array(list(groups.groups), dtype=float),
-                           "species": names}
-    for name in names:
-        for kind in ("oscillation", "asymmetry"):
-            column = f"{kind}_{name}"
-            out[column] = groups[column].mean().to_numpy()
-            out[f"{column}_std"] = groups[column].std(ddof=0).fillna(0.0).to_numpy()
-    if "regime" in df.columns:
-        out["regime"] = [
-            None if g.dropna().empty else g.dropna().mode().iloc[0]
-            for _, g in groups["regime"]
-        ]
-    else:
-        out["regime"] = [None] * out["values"].size
-    return out
-
-
 def plot_fig2a_bifurcation(table: Any, ax: Any = None, *, parameter: str = "gamma") -> Any:
     """Paper Fig. 2a (left): oscillation amplitude and ``A_asym`` against ``gamma``.
 
+    Drawn by :func:`granular_clock.plots.sweep.plot_bifurcation` (every replica as a
+    marker, their mean as a line, each point's interval shaded by its regime),
+    with the paper's axis label and title.
+
     Parameters
     ----------
-    table : DataFrame, SweepResult, mapping or rows
-        The sweep table (see :func:`bifurcation_points`).  Replicas (several
-        seeds at one value) are averaged; error bars are their standard deviation.
+    table : SweepResult or pandas.DataFrame
+        The sweep (:func:`granular_clock.analysis.sweep.run_sweep`), with columns
+        ``gamma``, ``regime``, ``oscillation_<species>``, ``asymmetry_<species>``.
+        Oscillation amplitude: half the mean peak-to-peak swing per cycle
+        (``docs/analysis.md``); ``A_asym = <|n_i^L - 1/2|>``.
     ax : matplotlib Axes, optional
     parameter : str
         The swept column (``"gamma"``).
@@ -133,42 +60,18 @@ def plot_fig2a_bifurcation(table: Any, ax: Any = None, *, parameter: str = "gamm
     Returns
     -------
     matplotlib Axes
-        Filled markers: oscillation amplitude (half the mean peak-to-peak swing
-        per cycle, ``docs/analysis.md``); open markers: ``A_asym = <|n_i^L - 1/2|>``;
-        one colour per species.  The regime of each point is written along the top.
     """
-    points = bifurcation_points(table, parameter)
+    from granular_clock.plots.sweep import plot_bifurcation
+
     if ax is None:
         import matplotlib.pyplot as plt
 
-        _, ax = plt.subplots(figsize=(5.5, 4.0), constrained_layout=True)
-    values = points["values"]
-    for s, name in enumerate(points["species"]):
-        color = species_color(s)
-        symbol = _species_symbol(s)
-        ax.errorbar(values, points[f"oscillation_{name}"],
-                    yerr=points[f"oscillation_{name}_std"], color=color,
-                    marker=_MARKERS[s % 4], ms=6, lw=1.2, capsize=2,
-                    label=rf"oscillation amplitude, ${symbol}$ ({name})")
-        ax.errorbar(values, points[f"asymmetry_{name}"],
-                    yerr=points[f"asymmetry_{name}_std"], color=color,
-                    marker=_MARKERS[s % 4], ms=6, lw=1.0, ls="--", mfc="white", capsize=2,
-                    label=rf"$A_{{asym}} = \langle |{symbol} - 1/2| \rangle$ ({name})")
-    if any(r is not None for r in points["regime"]):
-        for v, regime in zip(values, points["regime"], strict=True):
-            if regime is not None:
-                ax.annotate(str(regime), (v, 1.0), xycoords=("data", "axes fraction"),
-                            xytext=(0, -3), textcoords="offset points", rotation=90,
-                            ha="center", va="top", fontsize=7, color="0.4")
-    symbol = r"\gamma" if parameter == "gamma" else parameter
-    ax.set_xlabel(rf"energy input ${symbol} = T_G/(m g H)$" if parameter == "gamma"
-                  else parameter)
-    ax.set_ylabel("amplitude")
-    top = max(0.55, float(np.nanmax([np.nanmax(points[f"{k}_{n}"]) for n in points["species"]
-                                      for k in ("oscillation", "asymmetry")])) * 1.35)
-    ax.set_ylim(0, top)
-    ax.legend(fontsize=7, frameon=False, loc="upper right", bbox_to_anchor=(1.0, 0.82))
-    ax.set_title("bifurcation diagram (event-driven)", fontsize=10)
+        _, ax = plt.subplots(figsize=(5.5, 4.2), constrained_layout=True)
+    plot_bifurcation(table, ax=ax, parameter=parameter)
+    if parameter == "gamma":
+        ax.set_xlabel(r"energy input $\gamma = T_G/(m g H)$")
+    ax.set_ylabel(r"amplitude of $n_i^L(t)$")
+    ax.set_title("bifurcation diagram (event-driven simulations)", fontsize=10)
     return ax
 
 

@@ -149,6 +149,8 @@ def _format_box_axes(ax: Any, config: SimulationConfig, labels: bool = True) -> 
     ax.set_xlim(-pad, config.W + pad)
     ax.set_ylim(-pad, config.H + pad)
     ax.set_aspect("equal")
+    for spine in ax.spines.values():  # the walls are drawn as lines
+        spine.set_visible(False)
     if labels:
         ax.set_xlabel(r"$x$ [$\sigma_1$]")
         ax.set_ylabel(r"$y$ [$\sigma_1$]")

@@ -1,0 +1,71 @@
+"""``reproduce`` end to end on the tiny test plan: every file, then a resumed rerun."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from granular_clock.cli import main
+from granular_clock.errors import UserInputError
+from granular_clock.reproduce import (
+    ANIMATION_FILE,
+    FIGURE_FILES,
+    PRESETS,
+    SUMMARY_FILE,
+    SWEEP_CSV,
+    reproduce,
+    run_state,
+)
+
+
+def model_plots_available() -> bool:
+    try:
+        from granular_clock.plots import model
+    except ImportError:
+        return False
+    return hasattr(model, "plot_bifurcation") and hasattr(model, "plot_phase_diagram")
+
+
+def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_path, capsys):
+    out = tmp_path / "paper"
+    summary = reproduce(out, "tiny", progress=False, log_stream=None)
+    plan = PRESETS["tiny"]
+    expected = [f for f in FIGURE_FILES if model_plots_available() or f != "fig3_model.png"]
+    for name in [*expected, ANIMATION_FILE, SWEEP_CSV, SUMMARY_FILE, "fig2a_spectrum.csv",
+                 "fig2b_model.csv", "sweep/sweep.json"]:
+        assert (out / name).is_file(), name
+        assert (out / name).stat().st_size > 0, name
+    if not model_plots_available():
+        assert "fig3_model.png" in summary["missing"]
+    assert len(list((out / "sweep").glob("*.h5"))) == len(plan.sweep_gammas)
+    assert len(list((out / "runs").glob("*.h5"))) == 2
+    on_disk = json.loads((out / SUMMARY_FILE).read_text())
+    assert on_disk["plan"]["name"] == "tiny"
+    assert len(on_disk["sweep_rows"]) == len(plan.sweep_gammas)
+    assert on_disk["fig1"]["times"][0] == 0.0
+    assert {r["status"] for r in on_disk["runs"]} == {"run"}
+
+    # the command on the same folder runs nothing again
+    assert main(["reproduce", "--preset", "tiny", "--out", str(out), "--quiet",
+                 "--no-animation"]) == 0
+    rerun = json.loads((out / SUMMARY_FILE).read_text())
+    assert {r["status"] for r in rerun["runs"]} == {"read"}
+    assert {r["status"] for r in rerun["sweep_rows"]} == {"read"}
+    assert str(out / "fig1_snapshots.png") in capsys.readouterr().out
+
+
+def test_a_run_file_of_another_configuration_is_refused(tiny_run_path):
+    other = PRESETS["tiny"].clock_config().replace(gamma=0.9)
+    with pytest.raises(UserInputError, match="another configuration"):
+        run_state(tiny_run_path, other)
+
+
+def test_quick_and_full_plans_use_the_paper_system_and_gammas():
+    quick, full = PRESETS["quick"], PRESETS["full"]
+    for plan in (quick, full):
+        assert [s.count for s in plan.base.species] == [500, 100]
+        assert plan.clock_config().gamma == 0.58 and plan.clock_config().snapshot_interval
+        assert plan.spectrum_config().gamma == 0.48
+    assert full.spectrum_config().collisions == 500_000_000
+    assert min(quick.sweep_gammas) <= 0.3 and max(quick.sweep_gammas) >= 1.2
