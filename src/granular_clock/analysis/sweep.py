@@ -192,7 +192,13 @@ def _read_manifest(path: Path) -> dict[str, Any] | None:
 
 
 def _comparable(manifest: Mapping[str, Any]) -> dict[str, Any]:
-    base = {k: v for k, v in manifest["base"].items() if k not in IGNORED_ON_RESUME}
+    # through SimulationConfig, so that fields added since the manifest was written
+    # take their defaults
+    try:
+        config = SimulationConfig.from_dict(manifest["base"])
+    except UserInputError as exc:
+        raise FileFormatError(f"the sweep manifest's base configuration is invalid: {exc}") from exc
+    base = {k: v for k, v in config.to_dict().items() if k not in IGNORED_ON_RESUME}
     return {
         "parameter": manifest["parameter"],
         "values": [_plain(v) for v in manifest["values"]],
@@ -209,10 +215,11 @@ def _check_manifest(old: Mapping[str, Any], new: Mapping[str, Any], path: Path) 
     for key in ("parameter", "values", "seeds"):
         if a[key] != b[key]:
             diffs.append(f"{key}: folder {a[key]!r} vs asked {b[key]!r}")
+    missing = "<missing>"
     for key in sorted(set(a["base"]) | set(b["base"])):
-        if a["base"].get(key) != b["base"].get(key):
-            diffs.append(f"base {key}: folder {a['base'].get(key)!r} vs asked "
-                         f"{b['base'].get(key)!r}")
+        if a["base"].get(key, missing) != b["base"].get(key, missing):
+            diffs.append(f"base {key}: folder {a['base'].get(key, missing)!r} vs asked "
+                         f"{b['base'].get(key, missing)!r}")
     raise UserInputError(
         f"{str(path)!r} belongs to a different sweep ({'; '.join(diffs[:3])}); "
         "use another --out folder or the same sweep parameters"

@@ -245,22 +245,24 @@ def plot_one_component(
                       label=rf"$\gamma_c \approx {gamma_c:.3g}$")
     ax_md.set_xlabel(r"energy input $\gamma$")
     ax_md.set_ylabel(r"asymmetry $A_{asym} = \langle |n - 1/2| \rangle$")
-    ax_md.set_ylim(0, 0.52)
+    ax_md.set_ylim(-0.01, 0.52)
     ax_md.set_title("one-component demon (simulation)")
     ax_md.legend(frameon=False, fontsize="small")
 
     A = np.linspace(0.15, 0.8, 300) if A_values is None else np.asarray(A_values, float)
+    A = np.unique(np.append(A, EGGERS_A_CRITICAL))  # the branch closes exactly at A_c
     branches = eggers_branches(A)
-    below = A < EGGERS_A_CRITICAL
+    below = A <= EGGERS_A_CRITICAL
     ax_model.plot(A[below], branches["asymmetry"][below], "-", color="C0",
                   label="asymmetric states (stable)")
-    ax_model.plot(A[~below], np.zeros((~below).sum()), "-", color="C0")
+    ax_model.plot(A[~below], np.zeros((~below).sum()), "-", color="C0", lw=2,
+                  label=r"$n = 1/2$ (stable)")
     ax_model.plot(A[below], np.zeros(below.sum()), "--", color="C0",
                   label=r"$n = 1/2$ (unstable)")
     ax_model.axvline(EGGERS_A_CRITICAL, color="0.5", lw=0.8, ls=":")
     ax_model.set_xlabel(r"Eggers parameter $A$ ($F(n) = e^{-n^2/A}$)")
     ax_model.set_ylabel(r"$|n_* - 1/2|$")
-    ax_model.set_ylim(0, 0.52)
+    ax_model.set_ylim(-0.01, 0.52)
     ax_model.set_title(r"Eggers model: pitchfork at $A_c = 1/2$")
     ax_model.legend(frameon=False, fontsize="small")
     return (ax_md, ax_model), gamma_c
