@@ -26,6 +26,7 @@ COMMAND_MODULES = (
     "granular_clock.model.commands",
     "granular_clock.plots.commands",
     "granular_clock.io.commands",
+    "granular_clock.analysis.sweep_cli",
 )
 
 
