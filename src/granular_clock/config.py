@@ -138,6 +138,10 @@ class SimulationConfig:
         Interval between full snapshots (positions, velocities); ``None`` = none.
     checkpoint_interval : float
         Wall-clock seconds between checkpoints of a run writing to a file.
+    cell_size : float or None
+        Side of the engine's base cells (a tuning knob: results do not depend on
+        it).  ``None`` picks ``max(d_min, d_max / 2)``, the fastest of the sizes
+        measured for the paper's mixture (``benchmarks/README.md``).
     """
 
     species: tuple[Species, ...] = field(default_factory=paper_species)
@@ -157,6 +161,7 @@ class SimulationConfig:
     sample_interval: float = 5.0
     snapshot_interval: float | None = None
     checkpoint_interval: float = 60.0
+    cell_size: float | None = None
 
     def __post_init__(self) -> None:
         species = tuple(
@@ -207,6 +212,8 @@ class SimulationConfig:
         if self.snapshot_interval is not None:
             self._positive("snapshot_interval")
         self._positive("checkpoint_interval")
+        if self.cell_size is not None:
+            self._positive("cell_size")
         largest = max(s.diameter for s in species)
         if largest >= min(self.W / 2, self.H):
             raise UserInputError(
@@ -252,6 +259,14 @@ class SimulationConfig:
     def floor_layers(self) -> float:
         """Layers of discs covering the floor, ``sum(N_s sigma_s) / W``."""
         return sum(s.count * s.diameter for s in self.species) / self.W
+
+    @property
+    def base_cell_size(self) -> float:
+        """The wanted base cell side (``cell_size`` or its automatic value)."""
+        if self.cell_size is not None:
+            return float(self.cell_size)
+        diameters = [s.diameter for s in self.species]
+        return max(min(diameters), max(diameters) / 2)
 
     def replace(self, **changes: Any) -> SimulationConfig:
         """A copy with some fields changed (validated again)."""

@@ -29,7 +29,11 @@ CROSS_UP = 3
 
 
 def build_levels(
-    W: float, H: float, diameters: np.ndarray, base_cells_max: int = 4_000_000
+    W: float,
+    H: float,
+    diameters: np.ndarray,
+    cell_size: float | None = None,
+    base_cells_max: int = 4_000_000,
 ) -> dict[str, np.ndarray | float | int]:
     """Static description of the base grid and the species levels.
 
@@ -39,6 +43,9 @@ def build_levels(
         Box size.
     diameters : ndarray, shape [S]
         Diameter of each species.
+    cell_size : float, optional
+        Wanted base cell side (at least the smallest diameter is not required:
+        any positive size is correct); default the smallest diameter.
 
     Returns
     -------
@@ -46,7 +53,7 @@ def build_levels(
     ``level_mult``, ``level_nx``, ``level_ny``, ``level_off`` (shape [S]) and
     ``reach_k`` (shape [S, S]); ``n_cells`` the total number of level cells.
     """
-    d_min = float(np.min(diameters))
+    d_min = float(np.min(diameters)) if cell_size is None else float(cell_size)
     nx = max(1, int(math.floor(W / d_min)))
     while nx * max(1, int(math.ceil(H / (W / nx)))) > base_cells_max and nx > 1:
         nx = max(1, nx // 2)

@@ -71,12 +71,19 @@ N_FLOAT_PARAMS = 9
 
 @numba.njit(cache=True)
 def predict(
-    i, t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt, heads,
-    ev_t, ev_kind, ev_partner, ev_pcount,
+    i, t, old_cx, old_cy, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
+    heads, ev_t, ev_kind, ev_partner, ev_pcount, pair_t, pair_partner, pair_pcount,
     fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k,
 ):
     """Find disc ``i``'s earliest event after time ``t`` (its state must be at ``t``)
-    and store it in the ``ev_*`` arrays (the tree is not touched)."""
+    and store it in the ``ev_*`` arrays (the tree is not touched).
+
+    The earliest disc--disc contact found is also kept in ``pair_*``.  With
+    ``old_cx = -1`` every neighbour cell is scanned.  After a cell crossing
+    (``old_cx, old_cy`` the cell left), while the remembered contact is still
+    valid, only the cells that came into reach are scanned: the predictions for
+    the others are unchanged, since neither trajectory changed.
+    """
     W = fp[P_W]
     g = fp[P_G]
     wall_h = fp[P_WALL_H]
@@ -106,6 +113,18 @@ def predict(
             kind = CORNER
             partner = -1
     # other discs, level by level
+    incremental = old_cx >= 0
+    pbest = INF
+    ppartner = -1
+    ppcount = 0
+    if incremental:
+        j = pair_partner[i]
+        if j >= 0 and counter[j] != pair_pcount[i]:
+            incremental = False  # the remembered contact is stale: scan everything
+        else:
+            pbest = pair_t[i] - t
+            ppartner = j
+            ppcount = pair_pcount[i]
     s = species[i]
     cxi = cx[i]
     cyi = cy[i]
@@ -116,25 +135,63 @@ def predict(
         lx1 = min(cxi + k, nx - 1) // m
         ly0 = max(cyi - k, 0) // m
         ly1 = min(cyi + k, ny - 1) // m
+        # Only levels at base resolution are scanned incrementally: there "in reach"
+        # is the same relation seen from either disc, so a disc that comes into
+        # reach is always scanned by the one that moved.  A coarse level cell may
+        # have been scanned before a disc entered it without that disc having
+        # scanned us, so coarse levels are scanned whole.
+        partial = incremental and m == 1
+        ox0 = ox1 = oy0 = oy1 = 0
+        if partial:
+            ox0 = max(old_cx - k, 0)
+            ox1 = min(old_cx + k, nx - 1)
+            oy0 = max(old_cy - k, 0)
+            oy1 = min(old_cy + k, ny - 1)
         row = level_nx[u]
         off = level_off[u]
-        for ly in range(ly0, ly1 + 1):
-            for lx in range(lx0, lx1 + 1):
-                j = heads[off + ly * row + lx]
-                while j >= 0:
-                    if j != i:
-                        dt = t - t_local[j]
-                        dx = xi - (x[j] + vx[j] * dt)
-                        dy = yi - (y[j] + vy[j] * dt - 0.5 * g * dt * dt)
-                        dvx = vxi - vx[j]
-                        dvy = vyi - (vy[j] - g * dt)
-                        tau = pair_contact_time(dx, dy, dvx, dvy, ri + radius[j])
-                        if tau < best:
-                            best = tau
-                            kind = PAIR
-                            partner = j
-                            pcount = counter[j]
-                    j = nxt[j]
+        for part in range(4 if partial else 1):
+            # the new block, or after a crossing its parts outside the old block:
+            # columns left/right of it (all rows), then rows below/above it
+            bx0 = lx0
+            bx1 = lx1
+            by0 = ly0
+            by1 = ly1
+            if partial:
+                if part == 0:
+                    bx1 = min(lx1, ox0 - 1)
+                elif part == 1:
+                    bx0 = max(lx0, ox1 + 1)
+                else:
+                    bx0 = max(lx0, ox0)
+                    bx1 = min(lx1, ox1)
+                    if part == 2:
+                        by1 = min(ly1, oy0 - 1)
+                    else:
+                        by0 = max(ly0, oy1 + 1)
+            for ly in range(by0, by1 + 1):
+                for lx in range(bx0, bx1 + 1):
+                    j = heads[off + ly * row + lx]
+                    while j >= 0:
+                        if j != i:
+                            dt = t - t_local[j]
+                            dx = xi - (x[j] + vx[j] * dt)
+                            dy = yi - (y[j] + vy[j] * dt - 0.5 * g * dt * dt)
+                            dvx = vxi - vx[j]
+                            dvy = vyi - (vy[j] - g * dt)
+                            tau = pair_contact_time(dx, dy, dvx, dvy, ri + radius[j])
+                            if tau < pbest:
+                                pbest = tau
+                                ppartner = j
+                                ppcount = counter[j]
+                        j = nxt[j]
+    pair_t[i] = t + pbest
+    pair_partner[i] = ppartner
+    pair_pcount[i] = ppcount
+    if pbest < best:
+        best = pbest
+        kind = PAIR
+        partner = ppartner
+        pcount = ppcount
     ev_t[i] = t + best if kind != NONE else INF
     ev_kind[i] = kind
     ev_partner[i] = partner
@@ -159,7 +216,7 @@ def run_events(
     t_stop, max_pairs,
     x, y, vx, vy, t_local, t_last, radius, mass, species, counter,
     cx, cy, nxt, prv, heads,
-    ev_t, ev_kind, ev_partner, ev_pcount, tree,
+    ev_t, ev_kind, ev_partner, ev_pcount, pair_t, pair_partner, pair_pcount, tree,
     rng, counts, clock,
     fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k,
 ):
@@ -192,8 +249,9 @@ def run_events(
             if counter[j] != ev_pcount[i]:
                 counts[C_STALE] += 1
                 advance(x, y, vx, vy, t_local, i, t, g)
-                predict(i, t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
-                        heads, ev_t, ev_kind, ev_partner, ev_pcount,
+                predict(i, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx, cy,
+                        nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
+                        pair_t, pair_partner, pair_pcount,
                         fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
                 tree_update(tree, ev_t, i)
                 continue
@@ -216,16 +274,20 @@ def run_events(
             counter[i] += 1
             counter[j] += 1
             counts[C_PAIR] += 1
-            predict(i, t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
-                    heads, ev_t, ev_kind, ev_partner, ev_pcount,
+            predict(i, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx, cy,
+                    nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
+                    pair_t, pair_partner, pair_pcount,
                     fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
             tree_update(tree, ev_t, i)
-            predict(j, t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
-                    heads, ev_t, ev_kind, ev_partner, ev_pcount,
+            predict(j, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx, cy,
+                    nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
+                    pair_t, pair_partner, pair_pcount,
                     fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
             tree_update(tree, ev_t, j)
             continue
         advance(x, y, vx, vy, t_local, i, t, g)
+        old_cx = -1
+        old_cy = -1
         if kind == WALL:
             code = ev_partner[i]
             if code == WALL_FLOOR:
@@ -267,6 +329,8 @@ def run_events(
             s = species[i]
             old = level_cell(cx[i], cy[i], s, level_mult, level_nx, level_off)
             direction = ev_partner[i]
+            old_cx = cx[i]
+            old_cy = cy[i]
             if direction == CROSS_RIGHT:
                 cx[i] += 1
             elif direction == CROSS_LEFT:
@@ -279,8 +343,9 @@ def run_events(
             if new != old:
                 cell_remove(i, old, heads, nxt, prv)
                 cell_insert(i, new, heads, nxt, prv)
-        predict(i, t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
-                heads, ev_t, ev_kind, ev_partner, ev_pcount,
+        predict(i, t, old_cx, old_cy, x, y, vx, vy, t_local, radius, species, counter, cx,
+                cy, nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
+                pair_t, pair_partner, pair_pcount,
                 fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
         tree_update(tree, ev_t, i)
 
@@ -288,7 +353,7 @@ def run_events(
 @numba.njit(cache=True)
 def initialise(
     t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt, prv, heads,
-    ev_t, ev_kind, ev_partner, ev_pcount, tree,
+    ev_t, ev_kind, ev_partner, ev_pcount, pair_t, pair_partner, pair_pcount, tree,
     fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k,
 ):
     """Sort discs into cells, predict every disc's first event, build the tree.
@@ -305,8 +370,9 @@ def initialise(
         cell_insert(i, level_cell(cx[i], cy[i], species[i], level_mult, level_nx, level_off),
                     heads, nxt, prv)
     for i in range(x.shape[0]):
-        predict(i, t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
-                heads, ev_t, ev_kind, ev_partner, ev_pcount,
+        predict(i, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx,
+                cy, nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
+                pair_t, pair_partner, pair_pcount,
                 fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
     tree_build(tree, ev_t)
 

@@ -55,7 +55,7 @@ class Simulation:
         self.mass = np.array([s.mass for s in config.species])[self.species]
         self.n = int(self.species.shape[0])
         self.n_species = len(counts)
-        levels = build_levels(config.W, config.H, diam)
+        levels = build_levels(config.W, config.H, diam, cell_size=config.base_cell_size)
         self.levels = levels
         self.fp = np.zeros(engine.N_FLOAT_PARAMS)
         self.fp[engine.P_W] = config.W
@@ -109,8 +109,8 @@ class Simulation:
         engine.initialise(
             0.0, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.radius, self.species,
             s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"], s["heads"],
-            s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["tree"],
-            *self._static,
+            s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["pair_t"],
+            s["pair_partner"], s["pair_pcount"], s["tree"], *self._static,
         )
         return state
 
@@ -158,8 +158,8 @@ class Simulation:
             float(t_stop), limit,
             s["x"], s["y"], s["vx"], s["vy"], s["t_local"], s["t_last"], self.radius,
             self.mass, self.species, s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"],
-            s["heads"], s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["tree"],
-            s["rng"], s["counts"], s["clock"], *self._static,
+            s["heads"], s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["pair_t"],
+            s["pair_partner"], s["pair_pcount"], s["tree"], s["rng"], s["counts"], s["clock"], *self._static,
         )
         return status == 1
 

@@ -8,7 +8,8 @@ Dynamic arrays (saved in checkpoints, bit for bit), per disc ``[N]`` unless note
 - ``cx, cy`` int32: base cell; ``nxt, prv`` int32: cell-list links;
   ``heads`` int32 ``[n_cells]``: first disc of each level cell;
 - ``ev_t`` float64, ``ev_kind`` int32, ``ev_partner`` int32, ``ev_pcount`` int64:
-  each disc's pending event; ``tree`` int32 ``[2P]``: the event queue;
+  each disc's pending event; ``pair_t``, ``pair_partner``, ``pair_pcount``: its
+  earliest disc--disc contact found by the last neighbour scan; ``tree`` int32 ``[2P]``: the event queue;
 - ``rng`` uint64 ``[4]``: the engine's random stream; ``counts`` int64 ``[8]``:
   event counters; ``clock`` float64 ``[1]``: current time.
 """
@@ -36,6 +37,9 @@ DYNAMIC_ARRAYS: dict[str, type] = {
     "ev_kind": np.int32,
     "ev_partner": np.int32,
     "ev_pcount": np.int64,
+    "pair_t": np.float64,
+    "pair_partner": np.int32,
+    "pair_pcount": np.int64,
     "tree": np.int32,
     "rng": np.uint64,
     "counts": np.int64,
