@@ -159,7 +159,8 @@ class Simulation:
             s["x"], s["y"], s["vx"], s["vy"], s["t_local"], s["t_last"], self.radius,
             self.mass, self.species, s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"],
             s["heads"], s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["pair_t"],
-            s["pair_partner"], s["pair_pcount"], s["tree"], s["rng"], s["counts"], s["clock"], *self._static,
+            s["pair_partner"], s["pair_pcount"], s["tree"], s["rng"], s["counts"], s["clock"],
+            *self._static,
         )
         return status == 1
 

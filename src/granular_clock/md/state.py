@@ -9,7 +9,8 @@ Dynamic arrays (saved in checkpoints, bit for bit), per disc ``[N]`` unless note
   ``heads`` int32 ``[n_cells]``: first disc of each level cell;
 - ``ev_t`` float64, ``ev_kind`` int32, ``ev_partner`` int32, ``ev_pcount`` int64:
   each disc's pending event; ``pair_t``, ``pair_partner``, ``pair_pcount``: its
-  earliest disc--disc contact found by the last neighbour scan; ``tree`` int32 ``[2P]``: the event queue;
+  earliest disc--disc contact found by the last neighbour scan; ``tree`` int32
+  ``[2P]``: the event queue;
 - ``rng`` uint64 ``[4]``: the engine's random stream; ``counts`` int64 ``[8]``:
   event counters; ``clock`` float64 ``[1]``: current time.
 """
