@@ -48,6 +48,7 @@ def test_elastic_gas_in_gravity_conserves_kinetic_plus_potential_energy():
 
 def test_elastic_gas_without_gravity_conserves_kinetic_energy():
     config = SimulationConfig(
+        species=(Species("small", 280, 1.0), Species("big", 10, 3.0, 2.0)), W=30.0, H=30.0,
         g=0.0, alpha=1.0, floor="elastic", initial="random", seed=3,
         initial_velocity_temperature=1.0,
     )
