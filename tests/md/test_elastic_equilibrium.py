@@ -7,8 +7,9 @@ so each species' fraction in box L averages 1/2.
 
 This also pins the floor's velocity law: with the known mistake ``|N(0, sigma)|``
 for ``v_y`` a disc leaves the floor with mean energy ``T_G`` but arrives with
-``3T/2`` (flux-weighted), so the gas settles at ``T = 2/3 T_G``, ~100 standard
-errors below the target here.
+``3T/2`` (flux-weighted), so a dilute gas settles at ``T = 2/3 T_G``; this
+system, run with that mistake, settled at 0.73 ``T_G``, ~70 standard errors below
+the target.
 
 System: 60 discs of diameter 1 and mass 1, 12 of diameter 2 and mass 2, in a
 30 x 40 box with a partition of height 10 (low, so that discs cross often) at
