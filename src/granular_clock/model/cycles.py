@@ -133,11 +133,8 @@ def measure_cycle(
         states.extend(list(sol.y_events[0]))
         y = sol.y[:, -1]
         t0 += chunk
-        if len(crossings) < 2 and t0 >= 4 * chunk:
-            # A settled fixed point never crosses; stop early.
-            span = np.ptp(sol.y[0])
-            if span < AMPLITUDE_FLOOR:
-                break
+        if np.ptp(sol.y[0]) < AMPLITUDE_FLOOR and np.linalg.norm(rhs(y, params)) < 1e-9:
+            break  # settled on a fixed point: no more crossings will come
 
     def evaluate(times: NDArray[np.float64]) -> NDArray[np.float64]:
         out = np.empty((4, times.size))
@@ -171,3 +168,60 @@ def measure_cycle(
     return CycleMeasurement(False, float("nan"), 0.5 * float(np.ptp(x[0])),
                             0.5 * float(np.ptp(x[1])), float("nan"), float(x[0].mean()),
                             float(x[1].mean()), y, periods)
+
+
+def floquet_multipliers(
+    params: ModelParams, y_on_cycle: ArrayLike, *, newton_steps: int = 8
+) -> tuple[float, NDArray[np.complex128]]:
+    """Period and Floquet multipliers of the cycle through (near) ``y_on_cycle``.
+
+    The point is first put on the section ``n = 1/2`` and refined by Newton
+    shooting on the Poincaré map (unknowns ``m, s_L, s_R``), with the monodromy
+    matrix from the variational equations ``dM/dt = J(y) M`` (analytic
+    Jacobian).  One multiplier is 1 (the flow direction); a stable cycle has the
+    others inside the unit circle, and one tending to +1 as a parameter moves
+    signals a saddle-node (fold) of cycles.
+
+    Returns
+    -------
+    period : float
+    multipliers : complex array, shape (4,), sorted by decreasing modulus
+    """
+    from scipy.integrate import solve_ivp
+
+    def first_return(t: float, z: NDArray[np.float64]) -> float:
+        return z[0] - 0.5 if t > 1.0 else 1.0
+
+    first_return.direction = 1.0  # type: ignore[attr-defined]
+    first_return.terminal = True  # type: ignore[attr-defined]
+
+    def section(_t: float, z: NDArray[np.float64]) -> float:
+        return z[0] - 0.5
+
+    section.direction = 1.0  # type: ignore[attr-defined]
+    section.terminal = True  # type: ignore[attr-defined]
+
+    def variational(_t: float, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        x = z[:4]
+        M = z[4:].reshape(4, 4)
+        return np.concatenate([rhs(x, params), (jacobian(x, params) @ M).ravel()])
+
+    x = solve_ivp(lambda _t, z: rhs(z, params), (0.0, 1e4), check_state(y_on_cycle),
+                  events=section, method="LSODA", rtol=1e-11, atol=1e-13).y_events[0][0]
+    T, M = float("nan"), np.eye(4)
+    for _ in range(newton_steps):
+        s = solve_ivp(variational, (0.0, 1e5), np.concatenate([x, np.eye(4).ravel()]),
+                      events=first_return, method="LSODA", rtol=1e-11, atol=1e-13)
+        T = float(s.t_events[0][0])
+        z = s.y_events[0][0]
+        end, M = z[:4], z[4:].reshape(4, 4)
+        f_end = rhs(end, params)
+        # Derivative of the Poincaré map: project the monodromy along the flow onto n = 1/2.
+        P = (np.eye(4) - np.outer(f_end, np.eye(4)[0]) / f_end[0]) @ M
+        dx = np.linalg.solve(P[1:, 1:] - np.eye(3), -(end[1:] - x[1:]))
+        x = x.copy()
+        x[1:] += dx
+        if np.linalg.norm(dx) < 1e-11:
+            break
+    w = np.linalg.eigvals(M)
+    return T, w[np.argsort(-np.abs(w))]
