@@ -115,14 +115,14 @@ class ReproducePlan:
 
     name: str
     base: SimulationConfig = field(default_factory=lambda: SimulationConfig())
-    sweep_gammas: tuple[float, ...] = (0.3, 0.45, 0.58, 0.7, 0.9, 1.2)
+    sweep_gammas: tuple[float, ...] = (0.3, 0.4, 0.48, 0.58, 0.7, 0.9, 1.2)
     sweep_replicas: int = 1
-    sweep_duration: float = 10000.0
+    sweep_duration: float = 16000.0
     clock_gamma: float = 0.58
-    clock_duration: float = 10000.0
+    clock_duration: float = 12000.0
     snapshot_interval: float = 50.0
     spectrum_gamma: float = 0.48
-    spectrum_duration: float | None = 30000.0
+    spectrum_duration: float | None = 60000.0
     spectrum_collisions: int | None = None
     sample_interval: float = 5.0
     model_t_end: float = 600.0
@@ -267,13 +267,17 @@ def run_state(path: Path, config: SimulationConfig) -> str:
     return "complete" if bool(attrs.get("complete")) else "checkpoint"
 
 
-def run_single(task: Mapping[str, Any]) -> dict[str, Any]:
+def run_single(task: Mapping[str, Any], progress: Any = None) -> dict[str, Any]:
     """Run, resume or read back one planned run (a process-pool worker).
 
     Parameters
     ----------
     task : mapping
         ``config`` (dict of a :class:`SimulationConfig`), ``path``, ``label``.
+    progress : dict-like, optional
+        Shared mapping (a :class:`multiprocessing.Manager` dict across processes)
+        in which ``progress[label]`` is kept at the run's simulated time, updated
+        every couple of wall seconds.
 
     Returns
     -------
@@ -285,34 +289,31 @@ def run_single(task: Mapping[str, Any]) -> dict[str, Any]:
 
     config = SimulationConfig.from_dict(task["config"])
     path = Path(task["path"])
+    label = task["label"]
     state = run_state(path, config)
     started = time.perf_counter()
     if state == "complete":
-        return {"label": task["label"], "path": str(path), "status": "read",
-                "wall_seconds": 0.0}
-    result = simulate(config, out=path, resume=state == "checkpoint", handle_signals=False)
+        return {"label": label, "path": str(path), "status": "read", "wall_seconds": 0.0}
+    callback = None
+    if progress is not None:
+        last = [0.0]
+
+        def callback(t: float, collisions: int) -> None:
+            now = time.perf_counter()
+            if now - last[0] > 2.0:
+                last[0] = now
+                progress[label] = t if config.duration is not None else collisions / 500.0
+
+    result = simulate(config, out=path, resume=state == "checkpoint", progress=callback,
+                      handle_signals=False)
     return {
-        "label": task["label"],
+        "label": label,
         "path": str(path),
         "status": "resumed" if state == "checkpoint" else "run",
         "wall_seconds": time.perf_counter() - started,
         "collisions": int(result.timeseries["collisions"][-1]),
         "t_end": float(result.final["t"]),
     }
-
-
-def _run_sweep_point(task: Mapping[str, Any]) -> dict[str, Any]:
-    from granular_clock.analysis.sweep import run_point
-
-    started = time.perf_counter()
-    row = run_point(task["point"])
-    return {"label": task["label"], "path": task["point"]["path"], "status": row["status"],
-            "wall_seconds": time.perf_counter() - started, "collisions": row["collisions"],
-            "t_end": row["t_end"]}
-
-
-def _dispatch(task: Mapping[str, Any]) -> dict[str, Any]:
-    return _run_sweep_point(task) if "point" in task else run_single(task)
 
 
 def _estimated_length(config: SimulationConfig) -> float:
@@ -334,36 +335,77 @@ class _Log:
 
 
 def _run_tasks(tasks: list[dict[str, Any]], workers: int, log: Callable[[str], None],
-               progress: bool) -> list[dict[str, Any]]:
-    """Run the tasks, longest first, on ``workers`` processes (in-process if 1)."""
+               progress: bool, log_every: float = 60.0) -> list[dict[str, Any]]:
+    """Run the tasks, longest first, on ``workers`` processes (in-process if 1).
+
+    A bar over the simulated time (on a terminal) and, every ``log_every`` wall
+    seconds, a log line with the time done and an estimate of the time left.
+    """
+    import multiprocessing
+
     from tqdm import tqdm
 
     tasks = sorted(tasks, key=lambda t: -t["length"])
     done: list[dict[str, Any]] = []
-    total = sum(t["length"] for t in tasks)
+    total = sum(t["length"] for t in tasks) or 1.0
     bar = tqdm(total=total, unit="t", desc="simulations", dynamic_ncols=True,
                disable=not (progress and sys.stderr.isatty()),
                bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} time units [{elapsed}<{remaining}]")
+    finished_length = [0.0]
+    started = time.perf_counter()
+    last_log = [started]
 
-    def finished(task: Mapping[str, Any], info: dict[str, Any]) -> None:
+    def report(live: Mapping[str, float]) -> None:
+        current = finished_length[0] + sum(min(v, _length_of(tasks, k))
+                                           for k, v in live.items())
+        bar.update(current - bar.n)
+        now = time.perf_counter()
+        if now - last_log[0] >= log_every and current > 0:
+            last_log[0] = now
+            rate = current / (now - started)
+            log(f"simulated {current:,.0f} / {total:,.0f} time units, "
+                f"about {(total - current) / rate / 60:.1f} min left")
+
+    def finished(task: Mapping[str, Any], info: dict[str, Any], live: dict) -> None:
         done.append(info)
-        bar.update(task["length"])
+        live.pop(task["label"], None)
+        finished_length[0] += task["length"]
+        report(live)
         log(f"{info['label']}: {info['status']} in {info['wall_seconds']:.0f} s")
 
     try:
-        if workers == 1:
+        if workers == 1 or len(tasks) <= 1:
+            live: dict[str, float] = {}
             for task in tasks:
                 log(f"{task['label']}: starting")
-                finished(task, _dispatch(task))
+                finished(task, run_single(task, live), live)
         else:
-            with cf.ProcessPoolExecutor(max_workers=min(workers, len(tasks))) as pool:
-                futures = {pool.submit(_dispatch, task): task for task in tasks}
-                log(f"{len(tasks)} simulations on {min(workers, len(tasks))} processes")
-                for future in cf.as_completed(futures):
-                    finished(futures[future], future.result())
+            n = min(workers, len(tasks))
+            with multiprocessing.Manager() as manager, \
+                    cf.ProcessPoolExecutor(max_workers=n) as pool:
+                shared = manager.dict()
+                futures = {pool.submit(run_single, task, shared): task for task in tasks}
+                log(f"{len(tasks)} simulations on {n} processes")
+                pending = set(futures)
+                while pending:
+                    complete, pending = cf.wait(pending, timeout=5.0,
+                                                return_when=cf.FIRST_COMPLETED)
+                    live_now = dict(shared)
+                    for future in complete:
+                        task = futures[future]
+                        shared.pop(task["label"], None)
+                        finished(task, future.result(), live_now)
+                    report(live_now)
     finally:
         bar.close()
     return done
+
+
+def _length_of(tasks: Sequence[Mapping[str, Any]], label: str) -> float:
+    for task in tasks:
+        if task["label"] == label:
+            return float(task["length"])
+    return 0.0
 
 
 def reproduce(
@@ -433,17 +475,14 @@ def reproduce(
         path = sweep_dir / point_filename("gamma", value, seed)
         if run_state(path, config) == "complete":
             continue
-        tasks.append({
-            "label": f"sweep gamma={value:g} seed={seed}",
-            "length": _estimated_length(config),
-            "point": {"config": config.to_dict(), "path": str(path.resolve()),
-                      "parameter": "gamma", "value": value, "seed": seed,
-                      "analyze_kwargs": {}},
-        })
+        tasks.append({"label": f"sweep gamma={value:g} seed={seed}",
+                      "config": config.to_dict(), "path": str(path.resolve()),
+                      "length": _estimated_length(config)})
     runs = _run_tasks(tasks, plan.workers, log, progress)
     timings["simulations"] = time.perf_counter() - started
 
-    # the sweep's table: every point is complete now, so run_sweep only reads them back
+    # the sweep's table: every point is complete now, so run_sweep reads them back and
+    # analyses them (its own workers would give the same files)
     t0 = time.perf_counter()
     sweep = run_sweep(sweep_base, "gamma", values, out_dir=sweep_dir, seeds=seeds,
                       max_workers=1, progress=False)

@@ -21,7 +21,6 @@ from granular_clock.plots.snapshots import (
     _run_parts,
     draw_box,
     draw_discs,
-    legend_handles,
     n_left_of,
     species_color,
 )
@@ -117,8 +116,8 @@ def animate_run(
 
     width = 5.0
     box_height = width * config.H / config.W
-    fig = plt.figure(figsize=(width, box_height + 2.0), dpi=dpi)
-    grid = fig.add_gridspec(2, 1, height_ratios=[box_height, 1.2], hspace=0.12,
+    fig = plt.figure(figsize=(width, box_height + 1.9), dpi=dpi)
+    grid = fig.add_gridspec(2, 1, height_ratios=[box_height, 1.2], hspace=0.1,
                             left=0.13, right=0.97, top=0.95, bottom=0.1)
     ax_box = fig.add_subplot(grid[0])
     ax_n = fig.add_subplot(grid[1])
@@ -130,17 +129,14 @@ def animate_run(
     _format_box_axes(ax_box, config, labels=False)
     ax_box.set_xticks([])
     ax_box.set_yticks([])
-    ax_box.legend(handles=legend_handles(config), loc="lower center",
-                  bbox_to_anchor=(0.5, 1.0), ncol=2, frameon=False, fontsize=7)
-    label = ax_box.text(0.02, 0.9, "", transform=ax_box.transAxes, ha="left", va="top",
-                        fontsize=8, family="monospace", zorder=5,
-                        bbox={"facecolor": "white", "alpha": 0.8, "lw": 0})
+    label = ax_box.set_title("", fontsize=9, family="monospace")
 
     t_series = np.asarray(ts["t"])
     n_series = np.asarray(ts["n_left"])
     for s, name in enumerate(names):
         ax_n.plot(t_series, n_series[:, s], color=species_color(s), lw=0.9,
-                  label=rf"$n_{s + 1}^L$ ({name})")
+                  label=rf"$n_{s + 1}^L$ ({name}, $\sigma_{s + 1} = "
+                        rf"{config.species[s].diameter:g}$)")
     ax_n.axhline(0.5, color="0.6", lw=0.6, ls=":")
     cursor = ax_n.axvline(float(snaps["t"][first]), color="k", lw=0.8)
     ax_n.set_xlim(0, max(float(t_series[-1]) if t_series.size else 0.0,
@@ -149,7 +145,7 @@ def animate_run(
     ax_n.set_xlabel(r"time $t$ [$\sqrt{\sigma_1/g}$]", fontsize=8)
     ax_n.set_ylabel(r"$n_i^L$", fontsize=8)
     ax_n.tick_params(labelsize=7)
-    ax_n.legend(loc="upper right", fontsize=6, frameon=False, ncol=2)
+    ax_n.legend(loc="upper right", fontsize=6, ncol=2, framealpha=0.85, borderpad=0.3)
 
     def update(k: int) -> list[Any]:
         j = frames[k]
@@ -158,8 +154,8 @@ def animate_run(
             mine = species == s
             collection.set_offsets(np.column_stack([x[mine], y[mine]]))
         fractions = n_left_of(x, species, config)
-        text = f"t = {float(snaps['t'][j]):8.0f}   " + "  ".join(
-            f"n{s + 1}L = {f:.2f}" for s, f in enumerate(fractions)
+        text = f"t = {float(snaps['t'][j]):6.0f}   " + "   ".join(
+            f"n{s + 1}^L = {f:.2f}" for s, f in enumerate(fractions)
         )
         label.set_text(text)
         cursor.set_xdata([float(snaps["t"][j])] * 2)

@@ -130,22 +130,23 @@ def plot_fig2a_spectrum(
         _, ax = plt.subplots(figsize=(5.5, 4.0), constrained_layout=True)
     summary: dict[str, Any] = {"t_min": float(t_start)}
     f_max = 0.0
+    visible: list[tuple[Any, Any]] = []
     for s in species:
         spectrum = Spectrum(**dict(spectrum_kwargs or {})).compute(ts, xs[:, s])
         f, p = spectrum.frequency, spectrum.power
         positive = (p > 0) & (f > 0)
         color = species_color(s)
-        ax.semilogy(f[positive], p[positive], color=color, lw=1.1,
-                    label=rf"${_species_symbol(s)}$ ({names[s]})")
         f0 = spectrum.peak_frequency
+        label = rf"${_species_symbol(s)}$ ({names[s]})"
+        if math.isfinite(f0):
+            label += rf", peak $T = {1 / f0:.0f}$"
+        ax.semilogy(f[positive], p[positive], color=color, lw=1.1, label=label)
         if math.isfinite(f0):
             ax.plot([f0], [spectrum.peak_power], "v", color=color, ms=7, mec="k", mew=0.5)
-            ax.annotate(rf"$f_0 = {f0:.2e}$" + "\n" + rf"($T = {1 / f0:.0f}$)",
-                        (f0, spectrum.peak_power), xytext=(8, 4 - 22 * s),
-                        textcoords="offset points", fontsize=7, color=color)
             for peak in spectrum.satellites:
                 ax.plot([peak.frequency], [peak.power], "o", color=color, ms=5, mfc="white")
             f_max = max(f_max, 4 * f0)
+        visible.append((f, p))
         summary[names[s]] = {
             "peak_frequency": _finite(f0),
             "peak_period": _finite(spectrum.peak_period),
@@ -162,8 +163,11 @@ def plot_fig2a_spectrum(
     ax.legend(handles=handles, fontsize=7, frameon=False, loc="upper right")
     if f_max > 0:
         ax.set_xlim(0, f_max)
+        shown = np.concatenate([p[(f <= f_max) & (p > 0)] for f, p in visible])
+        if shown.size:
+            ax.set_ylim(shown.min() / 2, shown.max() * 3)
     ax.set_xlabel(r"frequency $f$ [$\sqrt{g/\sigma_1}$]")
-    ax.set_ylabel(r"power spectrum $S(f)$ of $n_i^L$")
+    ax.set_ylabel(r"power spectrum $S(f)$ of $n_i^L(t)$")
     title = "spectrum"
     if gamma is not None:
         title += rf", $\gamma = {gamma:g}$"
