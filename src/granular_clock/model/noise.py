@@ -102,3 +102,48 @@ def simulate_noisy(
     t = np.arange(n_samples) * dt_sample
     y = out[0] if n_realisations == 1 else out
     return ModelRun(t, y, params, D, seed, {"dt": dt, "noise_on": noise_on})
+
+
+def power_spectrum(
+    signal: np.ndarray, dt: float, *, subtract_mean: bool = True
+) -> tuple[np.ndarray, np.ndarray]:
+    """Power spectrum of a uniformly sampled signal (periodogram, = DFT of the autocorrelation).
+
+    Parameters
+    ----------
+    signal : array, shape (n_samples,) or (n_realisations, n_samples)
+        Several realisations are averaged.
+    dt : float
+        Sampling step.
+
+    Returns
+    -------
+    omega : array, shape (n_samples // 2 + 1,)
+        Angular frequencies ``2 pi k / (n dt)``.
+    power : array, same shape
+        ``|X(omega)|^2 dt / n`` averaged over realisations (Wiener--Khinchin: the
+        Fourier transform of the sample autocorrelation).
+    """
+    x = np.atleast_2d(np.asarray(signal, dtype=float))
+    if subtract_mean:
+        x = x - x.mean(axis=-1, keepdims=True)
+    n = x.shape[-1]
+    X = np.fft.rfft(x * np.hanning(n), axis=-1)
+    power = (np.abs(X) ** 2).mean(axis=0) * dt / n
+    omega = 2 * np.pi * np.fft.rfftfreq(n, dt)
+    return omega, power
+
+
+def spectral_peaks(omega: np.ndarray, power: np.ndarray, *, n_peaks: int = 5,
+                   min_ratio: float = 1e-4) -> list[dict[str, float]]:
+    """Local maxima of ``power`` (largest first), at least ``min_ratio`` of the highest."""
+    from scipy.signal import find_peaks
+
+    idx, _ = find_peaks(power[1:])
+    idx = idx + 1
+    if idx.size == 0:
+        return []
+    idx = idx[np.argsort(-power[idx])]
+    top = power[idx[0]]
+    return [{"omega": float(omega[i]), "power": float(power[i]), "ratio": float(power[i] / top)}
+            for i in idx[:n_peaks] if power[i] >= min_ratio * top]

@@ -1,0 +1,106 @@
+"""Figures of the four-variable model (paper Figs. 2b right, 3a, 3b; noise).
+
+Every function takes an optional matplotlib ``ax`` and returns it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def _axes(ax: Any = None) -> Any:
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(6.4, 4.0))
+    return ax
+
+
+def plot_time_series(run: Any, ax: Any = None, *, t_min: float = 0.0) -> Any:
+    """``n(t)`` and ``m(t)`` of a :class:`~granular_clock.model.ModelRun` (Fig. 2b, right)."""
+    ax = _axes(ax)
+    sel = run.t >= t_min
+    y = run.y if run.y.ndim == 2 else run.y[0]
+    ax.plot(run.t[sel], y[sel, 0], label="n (small, box L)")
+    ax.plot(run.t[sel], y[sel, 1], label="m (big, box L)")
+    p = run.params
+    ax.set_xlabel("t")
+    ax.set_ylabel("fraction in box L")
+    noise = f", D={run.D:g}" if run.D else ""
+    ax.set_title(f"model: A={p.A:g}, R={p.R:g}, lam={p.lam:g}{noise}")
+    ax.set_ylim(-0.02, 1.02)
+    ax.legend(loc="upper right")
+    return ax
+
+
+def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
+    """Fig. 3a: fixed-point branches (stable solid, unstable dashed) and cycle extrema of ``n``."""
+    ax = _axes(ax)
+    A = diagram.A
+    sym_stable = np.array([row["symmetric_stable"] for row in diagram.rows()])
+    ax.plot(A, np.where(sym_stable, 0.5, np.nan), "k-", lw=2, label="symmetric, stable")
+    ax.plot(A, np.where(~sym_stable, 0.5, np.nan), "k--", lw=1, label="symmetric, unstable")
+    b = diagram.branch
+    if b is not None:
+        for n_vals in (b.states[:, 0], 1 - b.states[:, 0]):
+            ax.plot(b.A, np.where(b.stable, n_vals, np.nan), "C3-", lw=2)
+            ax.plot(b.A, np.where(~b.stable, n_vals, np.nan), "C3--", lw=1)
+        ax.plot([], [], "C3-", label="asymmetric, stable")
+        ax.plot([], [], "C3--", label="asymmetric, unstable")
+    rows = diagram.rows()
+    cyc_A = [r["A"] for r in rows if r["period"] is not None]
+    amp = [r["amplitude_n"] for r in rows if r["period"] is not None]
+    if cyc_A:
+        ax.plot(cyc_A, 0.5 + np.array(amp), "C0o", ms=3, label="cycle: 1/2 ± amplitude of n")
+        ax.plot(cyc_A, 0.5 - np.array(amp), "C0o", ms=3)
+    for p in diagram.points:
+        ax.axvline(p.A, color="0.7", lw=0.8)
+        ax.annotate(f"{p.kind}\n{p.A:.4f}", (p.A, 1.0), fontsize=6, ha="center", va="top")
+    if diagram.lower_transition is not None:
+        lt = diagram.lower_transition
+        ax.axvline(lt.A, color="C2", lw=1)
+        ax.annotate(f"end of cycle\n({lt.kind}) {lt.A:.5f}", (lt.A, 0.02), fontsize=6,
+                    color="C2", ha="right")
+    ax.set_xlabel("A")
+    ax.set_ylabel("n")
+    ax.set_title(f"bifurcation diagram, R={diagram.R:g}, lam={diagram.lam:g}")
+    ax.legend(fontsize=6, loc="center right")
+    return ax
+
+
+def plot_phase_diagram(diagram: Any, ax: Any = None) -> Any:
+    """Fig. 3b: regimes in the ``(R, A)`` plane, with the analytic Hopf line."""
+    from matplotlib.colors import ListedColormap
+
+    ax = _axes(ax)
+    cmap = ListedColormap(["#d9e8f5", "#f6c85f", "#b0b0b0"])
+    dR = diagram.R[1] - diagram.R[0]
+    dA = diagram.A[1] - diagram.A[0]
+    ax.imshow(diagram.regime, origin="lower", aspect="auto", cmap=cmap, vmin=-0.5, vmax=2.5,
+              extent=(diagram.R[0] - dR / 2, diagram.R[-1] + dR / 2,
+                      diagram.A[0] - dA / 2, diagram.A[-1] + dA / 2), interpolation="nearest")
+    ax.plot(diagram.R, diagram.hopf_A, "k-", lw=1.5, label="Hopf line (analytic)")
+    for code, name in enumerate(("homogeneous", "periodic", "asymmetric")):
+        ax.fill_between([], [], color=cmap(code), label=name)
+    ax.set_xlabel("R")
+    ax.set_ylabel("A")
+    ax.set_title(f"phase diagram, lam={diagram.lam:g} (from the Fig. 1a start)")
+    ax.legend(fontsize=7, loc="upper left")
+    return ax
+
+
+def plot_spectrum(omega: np.ndarray, power: np.ndarray, ax: Any = None, *,
+                  omega_deterministic: float | None = None) -> Any:
+    """Power spectrum (log scale) with the deterministic frequency marked."""
+    ax = _axes(ax)
+    sel = omega > 0
+    ax.semilogy(omega[sel], power[sel], lw=0.8)
+    if omega_deterministic is not None:
+        for k in (1, 2, 3):
+            ax.axvline(k * omega_deterministic, color="C3", lw=0.6, ls=":")
+    ax.set_xlim(0, 6 * omega_deterministic if omega_deterministic else None)
+    ax.set_xlabel("angular frequency omega")
+    ax.set_ylabel("power of n")
+    return ax
