@@ -53,5 +53,9 @@ def tree_update(tree, ev_t, i):
     p = tree.shape[0] // 2
     node = (p + i) >> 1
     while node >= 1:
-        tree[node] = _winner(tree[2 * node], tree[2 * node + 1], ev_t)
+        old = tree[node]
+        new = _winner(tree[2 * node], tree[2 * node + 1], ev_t)
+        if new == old and old != i:
+            return  # this subtree's winner is unchanged: so are all above it
+        tree[node] = new
         node >>= 1
