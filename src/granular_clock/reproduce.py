@@ -101,8 +101,11 @@ class ReproducePlan:
     model_t_end : float
         Length of the model's trajectory in Fig. 2b (model time units).
     fig3 : dict
-        Keyword arguments of :func:`granular_clock.plots.paper.plot_fig3`
-        (``bifurcation`` and ``phase`` dicts for the model's plot functions).
+        Keyword arguments of :func:`granular_clock.plots.paper.model_fig3`:
+        ``bifurcation`` (for :func:`~granular_clock.model.bifurcation.bifurcation_diagram`)
+        and ``phase`` (for :func:`~granular_clock.model.phase_diagram.phase_diagram`)
+        dicts; empty means the model's defaults (41 values of ``A``, a 100 x 100
+        ``(R, A)`` grid: about a minute).
     animation : bool
         Also write ``clock.gif`` of the Fig. 1 run.
     animation_frames : int
@@ -219,6 +222,8 @@ PRESETS: dict[str, ReproducePlan] = {
         spectrum_duration=200.0,
         sample_interval=1.0,
         model_t_end=200.0,
+        fig3={"bifurcation": {"n_A": 6, "locate_transition": False},
+              "phase": {"n_R": 6, "n_A": 6, "t_end": 600.0, "window": 200.0}},
         animation_frames=5,
         workers=1,
     ),
@@ -551,12 +556,26 @@ def reproduce(
 
     t0 = time.perf_counter()
     try:
-        save(paper.plot_fig3(**plan.fig3), "fig3_model.png")
-        summary["fig3"] = {"model": {"lam": 0.1, "R": 3.0}, "options": plan.fig3}
-    except (ImportError, AttributeError) as exc:
+        fig = paper.plot_fig3(**plan.fig3)
+    except ImportError as exc:  # the model's plots are not installed in this checkout
         missing["fig3_model.png"] = f"model plots not available: {exc}"
         log(f"fig3_model.png skipped: {exc}")
-        plt.close("all")
+    else:
+        bif, phase = fig.diagrams
+        summary["fig3"] = {
+            "options": plan.fig3,
+            "bifurcation": {"R": bif.R, "lam": bif.lam,
+                            "points": [{"kind": p.kind, "branch": p.branch, "A": p.A}
+                                       for p in bif.points],
+                            "lower_transition": None if bif.lower_transition is None
+                            else {"A": bif.lower_transition.A,
+                                  "kind": bif.lower_transition.kind}},
+            "phase": {"lam": phase.lam, "R": [float(phase.R[0]), float(phase.R[-1])],
+                      "A": [float(phase.A[0]), float(phase.A[-1])],
+                      "shape": list(np.shape(phase.regime)),
+                      "fractions": phase.fractions()},
+        }
+        save(fig, "fig3_model.png")
     timings["figure_3"] = time.perf_counter() - t0
 
     if plan.animation:

@@ -61,3 +61,15 @@ def test_fig2b_shows_simulation_beside_the_model():
     assert all(v in ax_model.get_title() for v in ("0.1", "R = 3", "1.67"))
     # the model oscillates at A = 1.67 (periodic regime): n spans most of [0, 1]
     assert np.ptp(model_run.n[model_run.t > 100]) > 0.5
+
+
+def test_fig3_draws_the_model_bifurcation_and_phase_diagrams():
+    fig = paper.plot_fig3(bifurcation={"n_A": 6, "locate_transition": False},
+                          phase={"n_R": 6, "n_A": 6, "t_end": 600.0, "window": 200.0})
+    ax_bif, ax_phase = fig.axes[:2]
+    assert ax_bif.get_title().startswith("(a)") and r"\lambda = 0.1" in ax_bif.get_title()
+    assert "R = 3" in ax_bif.get_title()
+    assert ax_phase.get_title().startswith("(b)")
+    assert len(ax_bif.get_lines()) > 0 and len(ax_phase.get_images()) == 1
+    bifurcation, phase = fig.diagrams
+    assert bifurcation.R == 3.0 and bifurcation.lam == 0.1 and phase.lam == 0.1

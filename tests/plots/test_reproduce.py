@@ -19,25 +19,16 @@ from granular_clock.reproduce import (
 )
 
 
-def model_plots_available() -> bool:
-    try:
-        from granular_clock.plots import model
-    except ImportError:
-        return False
-    return hasattr(model, "plot_bifurcation") and hasattr(model, "plot_phase_diagram")
-
-
 def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_path, capsys):
     out = tmp_path / "paper"
     summary = reproduce(out, "tiny", progress=False, log_stream=None)
     plan = PRESETS["tiny"]
-    expected = [f for f in FIGURE_FILES if model_plots_available() or f != "fig3_model.png"]
-    for name in [*expected, ANIMATION_FILE, SWEEP_CSV, SUMMARY_FILE, "fig2a_spectrum.csv",
+    for name in [*FIGURE_FILES, ANIMATION_FILE, SWEEP_CSV, SUMMARY_FILE, "fig2a_spectrum.csv",
                  "fig2b_model.csv", "sweep/sweep.json"]:
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 0, name
-    if not model_plots_available():
-        assert "fig3_model.png" in summary["missing"]
+    assert summary["missing"] == {}
+    assert summary["fig3"]["bifurcation"]["R"] == 3.0
     assert len(list((out / "sweep").glob("*.h5"))) == len(plan.sweep_gammas)
     assert len(list((out / "runs").glob("*.h5"))) == 2
     on_disk = json.loads((out / SUMMARY_FILE).read_text())

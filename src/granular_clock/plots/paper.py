@@ -270,36 +270,81 @@ def plot_fig2b(
 
 
 # ---------------------------------------------------------------------------- Fig. 3
-def plot_fig3(*, axes: Sequence[Any] | None = None, **kwargs: Any) -> Any:
-    """Paper Fig. 3: the model's (a) bifurcation diagram in ``A`` and (b) phase diagram.
-
-    Both panels are drawn by :mod:`granular_clock.plots.model`
-    (``lam = 0.1``; ``R = 3`` for the bifurcation diagram).
+def model_fig3(
+    bifurcation: Mapping[str, Any] | None = None, phase: Mapping[str, Any] | None = None
+) -> tuple[Any, Any]:
+    """The model's diagrams of Fig. 3: bifurcation in ``A`` (``lam = 0.1, R = 3``), phase.
 
     Parameters
     ----------
+    bifurcation : mapping, optional
+        Keyword arguments of :func:`granular_clock.model.bifurcation.bifurcation_diagram`
+        (``n_A``, ``A_min``, ``A_max``, ``locate_transition``...).
+    phase : mapping, optional
+        Keyword arguments of :func:`granular_clock.model.phase_diagram.phase_diagram`
+        (``n_R``, ``n_A``, ``R_range``, ``A_range``, ``t_end``...).
+
+    Returns
+    -------
+    (BifurcationDiagram, PhaseDiagram)
+    """
+    from granular_clock.model.bifurcation import bifurcation_diagram
+    from granular_clock.model.phase_diagram import phase_diagram
+
+    bifurcation_kwargs = {"R": 3.0, "lam": 0.1, **dict(bifurcation or {})}
+    phase_kwargs = {"lam": 0.1, **dict(phase or {})}
+    return bifurcation_diagram(**bifurcation_kwargs), phase_diagram(**phase_kwargs)
+
+
+def plot_fig3(
+    diagrams: tuple[Any, Any] | None = None,
+    *,
+    axes: Sequence[Any] | None = None,
+    bifurcation: Mapping[str, Any] | None = None,
+    phase: Mapping[str, Any] | None = None,
+) -> Any:
+    """Paper Fig. 3: the model's (a) bifurcation diagram in ``A`` and (b) phase diagram.
+
+    The diagrams are computed by :func:`model_fig3` (unless given) and drawn by
+    :func:`granular_clock.plots.model.plot_bifurcation_diagram` and
+    :func:`~granular_clock.plots.model.plot_phase_diagram`.
+
+    Parameters
+    ----------
+    diagrams : (BifurcationDiagram, PhaseDiagram), optional
+        Precomputed diagrams; default :func:`model_fig3` of ``bifurcation`` and
+        ``phase``.
     axes : pair of Axes, optional
         Where to draw; default a new figure.
-    **kwargs
-        ``bifurcation`` and ``phase``: dicts of keyword arguments for the two
-        plot functions (e.g. resolution of the continuation and of the grid).
+    bifurcation, phase : mapping, optional
+        Keyword arguments of the two computations (see :func:`model_fig3`).
 
     Returns
     -------
     matplotlib Figure
+        ``fig.diagrams`` holds the two diagrams.
     """
     import matplotlib.pyplot as plt
 
-    from granular_clock.plots import model as model_plots
+    from granular_clock.plots.model import plot_bifurcation_diagram, plot_phase_diagram
 
+    if diagrams is None:
+        diagrams = model_fig3(bifurcation, phase)
     if axes is None:
         fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), constrained_layout=True)
     else:
         fig = axes[0].figure
-    bifurcation = model_plots.plot_bifurcation
-    phase = model_plots.plot_phase_diagram
-    bifurcation(ax=axes[0], **dict(kwargs.get("bifurcation") or {}))
-    phase(ax=axes[1], **dict(kwargs.get("phase") or {}))
-    for ax, letter in zip(axes, "ab", strict=True):
-        ax.set_title(f"({letter}) " + ax.get_title(), fontsize=10)
+    bifurcation_diagram, phase_diagram = diagrams
+    plot_bifurcation_diagram(bifurcation_diagram, ax=axes[0])
+    plot_phase_diagram(phase_diagram, ax=axes[1])
+    # the paper's notation on top of the model engineer's drawing
+    axes[0].set_xlabel(r"energy parameter $A$")
+    axes[0].set_ylabel(r"$n$ (fraction of small discs in box L)")
+    axes[0].set_title(rf"(a) bifurcation diagram, $\lambda = {bifurcation_diagram.lam:g}$, "
+                      rf"$R = {bifurcation_diagram.R:g}$", fontsize=10)
+    axes[1].set_xlabel(r"$R$")
+    axes[1].set_ylabel(r"energy parameter $A$")
+    axes[1].set_title(rf"(b) phase diagram, $\lambda = {phase_diagram.lam:g}$ "
+                      "(from the Fig. 1a start)", fontsize=10)
+    fig.diagrams = diagrams
     return fig
