@@ -465,13 +465,18 @@ def reproduce(
     clock_cfg, spectrum_cfg = plan.clock_config(), plan.spectrum_config()
     clock_path = out / "runs" / f"clock_gamma={plan.clock_gamma:g}.h5"
     spectrum_path = out / "runs" / f"spectrum_gamma={plan.spectrum_gamma:g}.h5"
-    tasks: list[dict[str, Any]] = [
-        {"label": f"clock run gamma={plan.clock_gamma:g}", "config": clock_cfg.to_dict(),
-         "path": str(clock_path.resolve()), "length": _estimated_length(clock_cfg)},
-        {"label": f"spectrum run gamma={plan.spectrum_gamma:g}",
-         "config": spectrum_cfg.to_dict(), "path": str(spectrum_path.resolve()),
-         "length": _estimated_length(spectrum_cfg)},
-    ]
+    tasks: list[dict[str, Any]] = []
+    reused: list[dict[str, Any]] = []
+    for label, config, path in (
+        (f"clock run gamma={plan.clock_gamma:g}", clock_cfg, clock_path),
+        (f"spectrum run gamma={plan.spectrum_gamma:g}", spectrum_cfg, spectrum_path),
+    ):
+        if run_state(path, config) == "complete":
+            reused.append({"label": label, "path": str(path), "status": "read",
+                           "wall_seconds": 0.0})
+            continue
+        tasks.append({"label": label, "config": config.to_dict(),
+                      "path": str(path.resolve()), "length": _estimated_length(config)})
     sweep_base = plan.sweep_base()
     values, seeds = plan.sweep_values_and_seeds()
     sweep_dir.mkdir(exist_ok=True)
@@ -479,11 +484,15 @@ def reproduce(
         config = sweep_base.replace(gamma=value, seed=seed)
         path = sweep_dir / point_filename("gamma", value, seed)
         if run_state(path, config) == "complete":
+            reused.append({"label": f"sweep gamma={value:g} seed={seed}", "path": str(path),
+                           "status": "read", "wall_seconds": 0.0})
             continue
         tasks.append({"label": f"sweep gamma={value:g} seed={seed}",
                       "config": config.to_dict(), "path": str(path.resolve()),
                       "length": _estimated_length(config)})
-    runs = _run_tasks(tasks, plan.workers, log, progress)
+    if reused:
+        log(f"{len(reused)} complete run files reused")
+    runs = reused + (_run_tasks(tasks, plan.workers, log, progress) if tasks else [])
     timings["simulations"] = time.perf_counter() - started
 
     # the sweep's table: every point is complete now, so run_sweep reads them back and

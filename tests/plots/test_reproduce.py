@@ -60,3 +60,27 @@ def test_quick_and_full_plans_use_the_paper_system_and_gammas():
         assert plan.spectrum_config().gamma == 0.48
     assert full.spectrum_config().collisions == 500_000_000
     assert min(quick.sweep_gammas) <= 0.3 and max(quick.sweep_gammas) >= 1.2
+
+
+def test_an_interrupted_run_is_resumed_from_its_checkpoint(tmp_path):
+    import os
+    import signal
+
+    from granular_clock.io import read_run
+    from granular_clock.md.run import RunInterrupted, simulate
+    from granular_clock.reproduce import run_single
+
+    config = PRESETS["tiny"].clock_config()
+    path = tmp_path / "clock.h5"
+
+    def interrupt(t: float, collisions: int) -> None:
+        if t > 0.3 * config.duration:
+            os.kill(os.getpid(), signal.SIGINT)
+
+    with pytest.raises(RunInterrupted):
+        simulate(config, out=path, progress=interrupt)
+    assert run_state(path, config) == "checkpoint"
+    info = run_single({"label": "clock", "config": config.to_dict(), "path": str(path)})
+    assert info["status"] == "resumed"
+    assert run_state(path, config) == "complete"
+    assert float(read_run(path).final["t"]) == config.duration

@@ -342,6 +342,9 @@ def plot_fig3(
     axes[0].set_ylabel(r"$n$ (fraction of small discs in box L)")
     axes[0].set_title(rf"(a) bifurcation diagram, $\lambda = {bifurcation_diagram.lam:g}$, "
                       rf"$R = {bifurcation_diagram.R:g}$", fontsize=10)
+    handles, labels = axes[0].get_legend_handles_labels()
+    if handles:  # away from the symmetric branch at n = 1/2
+        axes[0].legend(handles, labels, fontsize=7, loc="lower right", framealpha=0.9)
     axes[1].set_xlabel(r"$R$")
     axes[1].set_ylabel(r"energy parameter $A$")
     axes[1].set_title(rf"(b) phase diagram, $\lambda = {phase_diagram.lam:g}$ "
