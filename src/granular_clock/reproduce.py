@@ -479,6 +479,7 @@ def reproduce(
                       "path": str(path.resolve()), "length": _estimated_length(config)})
     sweep_base = plan.sweep_base()
     values, seeds = plan.sweep_values_and_seeds()
+    _check_sweep_folder(sweep_dir, sweep_base, values, seeds)
     sweep_dir.mkdir(exist_ok=True)
     for value, seed in zip(values, seeds, strict=True):
         config = sweep_base.replace(gamma=value, seed=seed)
@@ -610,6 +611,22 @@ def reproduce(
     (out / SUMMARY_FILE).write_text(json.dumps(_jsonable(summary), indent=1) + "\n")
     log(f"done in {timings['total']:.0f} s: {len(figures)} figures, summary in {SUMMARY_FILE}")
     return summary
+
+
+def _check_sweep_folder(sweep_dir: Path, base: SimulationConfig, values: Sequence[float],
+                        seeds: Sequence[int]) -> None:
+    """Refuse, before any simulation, a sweep folder that holds another sweep."""
+    from granular_clock.analysis.sweep import MANIFEST, SweepResult
+
+    if not (sweep_dir / MANIFEST).exists():
+        return
+    old = SweepResult.load(sweep_dir)
+    if (old.parameter != "gamma" or [float(v) for v in old.values] != list(values)
+            or list(old.seeds) != list(seeds) or not _same_run(old.base, base)):
+        raise UserInputError(
+            f"{str(sweep_dir)!r} holds another sweep than this plan's; remove it or use "
+            "another output folder"
+        )
 
 
 def _write_spectrum_csv(path: Path, t: Any, n_left: Any, names: Sequence[str],

@@ -45,6 +45,11 @@ def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_pat
     assert {r["status"] for r in rerun["sweep_rows"]} == {"read"}
     assert str(out / "fig1_snapshots.png") in capsys.readouterr().out
 
+    # another sweep in the same folder is refused before anything runs
+    with pytest.raises(UserInputError, match="another sweep"):
+        reproduce(out, "tiny", progress=False, log_stream=None, sweep_gammas=(0.5, 0.9))
+    assert not list((out / "sweep").glob("gamma=0.9*"))
+
 
 def test_a_run_file_of_another_configuration_is_refused(tiny_run_path):
     other = PRESETS["tiny"].clock_config().replace(gamma=0.9)

@@ -40,13 +40,14 @@ def register(subparsers: Any) -> None:
             "the model, then every figure (PNG), its data (run files, sweep CSV, JSON "
             "summary) and an animation, into --out. Resumable: complete run files in "
             "the folder are reused, checkpointed ones resumed. --quick (default) takes "
-            "about 10-15 minutes on 2 cores; --full is the paper's scale (hours). "
+            "about 10 minutes on 2 cores; --full is the paper's scale (about 4 hours on "
+            "2 cores). "
             "See docs/figures.md."
         ),
     )
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--quick", dest="preset", action="store_const", const="quick",
-                      help="short runs, 6-point sweep (default)")
+                      help="short runs, 7-point sweep (default)")
     mode.add_argument("--full", dest="preset", action="store_const", const="full",
                       help="the paper's scale: 19-point sweep x 2 seeds, 5e8-collision spectrum")
     mode.add_argument("--preset", dest="preset", choices=sorted(PRESETS),
