@@ -4,14 +4,9 @@ name cannot clash with other test folders)."""
 
 from __future__ import annotations
 
-import inspect
-
 import numpy as np
 
-from granular_clock.md import engine
-from granular_clock.md.queue import new_tree, tree_size
 from granular_clock.md.simulation import Simulation
-from granular_clock.md.state import empty_state
 
 
 def integrated_autocorrelation_time(series: np.ndarray) -> float:
@@ -59,34 +54,7 @@ def mean_and_error(series: np.ndarray, n_blocks: int = 20) -> tuple[float, float
 
 def set_discs(sim: Simulation, x, y, vx, vy, t: float = 0.0) -> None:
     """Replace the discs' state by the given positions and velocities at time ``t``
-    and rebuild cells and events, as :class:`Simulation` does for its initial state.
-
-    Everything else is reset as in a fresh state (event counters, TC clocks,
-    velocity counters); the random stream is kept.  The arguments of
-    ``engine.initialise`` are matched by name to the state arrays, so the helper
-    follows additions to the state.
-    """
-    rng = sim.state["rng"].copy()
-    fresh = empty_state(sim.n, int(sim.levels["n_cells"]), tree_size(sim.n))
-    fresh["tree"] = new_tree(sim.n)
-    fresh["rng"] = rng
-    for name, value in (("x", x), ("y", y), ("vx", vx), ("vy", vy)):
-        fresh[name][:] = value
-    fresh["t_local"][:] = t
-    fresh["clock"][0] = t
-    for name, array in fresh.items():
-        sim.state[name] = array
-    static = dict(zip(STATIC_NAMES, sim._static, strict=True))
-    known = {"t": t, "radius": sim.radius, "species": sim.species, "mass": sim.mass}
-    args = []
-    for name in inspect.signature(engine.initialise.py_func).parameters:
-        if name in known:
-            args.append(known[name])
-        elif name in sim.state:
-            args.append(sim.state[name])
-        else:
-            args.append(static[name])
-    engine.initialise(*args)
+    and rebuild cells and events (:meth:`Simulation.set_discs`)."""
+    sim.set_discs(x, y, vx, vy, t)
 
 
-STATIC_NAMES = ("fp", "grid_n", "level_mult", "level_nx", "level_ny", "level_off", "reach_k")

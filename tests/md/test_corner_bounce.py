@@ -52,7 +52,7 @@ def assert_bounce(sim: Simulation, t_contact: float, contact, velocity_after) ->
     sim.advance(t_contact + 1e-6)
     assert sim.event_counts["corner"] == 1
     assert sim.event_counts["cell"] == cells_before
-    s = sim.state
+    s = {name: sim.disc(name) for name in ("t_local", "x", "y", "vx", "vy")}
     assert s["t_local"][0] == pytest.approx(t_contact, abs=TOL)
     assert (s["x"][0], s["y"][0]) == pytest.approx(contact, abs=TOL)
     assert (s["vx"][0], s["vy"][0]) == pytest.approx(velocity_after, abs=TOL)

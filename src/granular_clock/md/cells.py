@@ -20,6 +20,8 @@ import math
 import numba
 import numpy as np
 
+from granular_clock.md.layout import G_HEADER, G_S, NXT, PRV
+
 INF = math.inf
 
 CROSS_LEFT = 0
@@ -85,37 +87,54 @@ def build_levels(
     }
 
 
+def pack_grid(levels: dict) -> np.ndarray:
+    """The int64 ``grid`` array of :mod:`granular_clock.md.layout` from
+    :func:`build_levels`' description."""
+    parts = [
+        np.array([levels["nx"], levels["ny"], len(levels["level_mult"])], dtype=np.int64),
+        levels["level_mult"],
+        levels["level_nx"],
+        levels["level_ny"],
+        levels["level_off"],
+        np.ravel(levels["reach_k"]),
+    ]
+    return np.concatenate([np.asarray(p, dtype=np.int64) for p in parts])
+
+
 @numba.njit(cache=True)
-def level_cell(cx, cy, s, level_mult, level_nx, level_off):
+def level_cell(cx, cy, s, grid):
     """Index in ``heads`` of the level-``s`` cell holding base cell ``(cx, cy)``."""
-    m = level_mult[s]
-    return level_off[s] + (cy // m) * level_nx[s] + cx // m
+    n_species = grid[G_S]
+    m = grid[G_HEADER + s]
+    row = grid[G_HEADER + n_species + s]
+    off = grid[G_HEADER + 3 * n_species + s]
+    return off + (cy // m) * row + cx // m
 
 
 @numba.njit(cache=True)
-def cell_insert(i, cell, heads, nxt, prv):
+def cell_insert(i, cell, heads, idd):
     """Put disc ``i`` at the head of the list of ``cell``."""
     first = heads[cell]
-    nxt[i] = first
-    prv[i] = -1
+    idd[i, NXT] = first
+    idd[i, PRV] = -1
     if first >= 0:
-        prv[first] = i
+        idd[first, PRV] = i
     heads[cell] = i
 
 
 @numba.njit(cache=True)
-def cell_remove(i, cell, heads, nxt, prv):
+def cell_remove(i, cell, heads, idd):
     """Take disc ``i`` out of the list of ``cell``."""
-    p = prv[i]
-    n = nxt[i]
+    p = idd[i, PRV]
+    n = idd[i, NXT]
     if p >= 0:
-        nxt[p] = n
+        idd[p, NXT] = n
     else:
         heads[cell] = n
     if n >= 0:
-        prv[n] = p
-    nxt[i] = -1
-    prv[i] = -1
+        idd[n, PRV] = p
+    idd[i, NXT] = -1
+    idd[i, PRV] = -1
 
 
 @numba.njit(cache=True)

@@ -1,7 +1,8 @@
 """The compiled event loop.
 
-Plain ``@numba.njit(cache=True)`` functions over the struct-of-arrays state of
-:mod:`granular_clock.md.state`.  The loop knows nothing of files, configs or plots.
+Plain ``@numba.njit(cache=True)`` functions over the packed state of
+:mod:`granular_clock.md.layout` (``fdisc``, ``idisc`` and a few small arrays).
+The loop knows nothing of files, configs or plots.
 
 Event kinds (``ev_kind``) and the partner field (``ev_partner``):
 
@@ -39,7 +40,35 @@ from granular_clock.md.cells import (
     level_cell,
 )
 from granular_clock.md.flight import advance, position_at
-from granular_clock.md.pair import collide_pair, pair_contact_time
+from granular_clock.md.layout import (
+    COUNTER,
+    CX,
+    CY,
+    EV_KIND,
+    EV_PARTNER,
+    EV_PCOUNT,
+    EV_T,
+    G_HEADER,
+    G_NX,
+    G_NY,
+    G_S,
+    MASS,
+    NXT,
+    PAIR_PARTNER,
+    PAIR_PCOUNT,
+    PAIR_T,
+    RADIUS,
+    SPECIES,
+    T_LAST,
+    T_LOCAL,
+    VX,
+    VY,
+    WALL_CODE,
+    WALL_T,
+    X,
+    Y,
+)
+from granular_clock.md.pair import pair_contact_time, pair_impulse
 from granular_clock.md.queue import tree_build, tree_update
 from granular_clock.md.rng import standard_normal, uniform_open
 from granular_clock.md.walls import (
@@ -70,37 +99,43 @@ N_FLOAT_PARAMS = 9
 
 
 @numba.njit(cache=True)
-def predict(
-    i, t, old_cx, old_cy, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt,
-    heads, ev_t, ev_kind, ev_partner, ev_pcount, pair_t, pair_partner, pair_pcount,
-    fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k,
-):
-    """Find disc ``i``'s earliest event after time ``t`` (its state must be at ``t``)
-    and store it in the ``ev_*`` arrays (the tree is not touched).
+def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
+    """Find disc ``i``'s earliest event after time ``t`` (its flight must be at
+    ``t``) and store it in its ``EV_*`` columns (the tree is not touched).
 
-    The earliest disc--disc contact found is also kept in ``pair_*``.  With
-    ``old_cx = -1`` every neighbour cell is scanned.  After a cell crossing
-    (``old_cx, old_cy`` the cell left), while the remembered contact is still
-    valid, only the cells that came into reach are scanned: the predictions for
-    the others are unchanged, since neither trajectory changed.
+    The earliest disc--disc contact found is also kept (``PAIR_*``), and the
+    earliest flat-wall contact (``WALL_*``).  With ``old_cx = -1`` everything is
+    predicted afresh.  After a cell crossing (``old_cx, old_cy`` the cell left)
+    the trajectory is unchanged: the wall contact stands, and while the
+    remembered disc contact is still valid only the cells that came into reach
+    are scanned (the predictions for the others are unchanged).
     """
     W = fp[P_W]
     g = fp[P_G]
     wall_h = fp[P_WALL_H]
-    xi = x[i]
-    yi = y[i]
-    vxi = vx[i]
-    vyi = vy[i]
-    ri = radius[i]
-    nx = grid_n[0]
-    ny = grid_n[1]
+    xi = fd[i, X]
+    yi = fd[i, Y]
+    vxi = fd[i, VX]
+    vyi = fd[i, VY]
+    ri = fd[i, RADIUS]
+    nx = grid[G_NX]
+    ny = grid[G_NY]
+    n_species = grid[G_S]
+    cxi = idd[i, CX]
+    cyi = idd[i, CY]
     # cell crossing
-    best, sub = crossing_event(xi, yi, vxi, vyi, cx[i], cy[i], fp[P_C0], nx, ny, g)
+    best, sub = crossing_event(xi, yi, vxi, vyi, cxi, cyi, fp[P_C0], nx, ny, g)
     kind = CROSS if sub >= 0 else NONE
     partner = sub
     pcount = 0
-    # flat walls
-    tau, code = flat_wall_event(xi, yi, vxi, vyi, ri, W, fp[P_H], wall_h, g)
+    # flat walls: after a crossing the trajectory is unchanged, so is the contact
+    if old_cx >= 0:
+        tau = fd[i, WALL_T] - t
+        code = idd[i, WALL_CODE]
+    else:
+        tau, code = flat_wall_event(xi, yi, vxi, vyi, ri, W, fp[P_H], wall_h, g)
+        fd[i, WALL_T] = t + tau
+        idd[i, WALL_CODE] = code
     if tau < best:
         best = tau
         kind = WALL
@@ -118,19 +153,19 @@ def predict(
     ppartner = -1
     ppcount = 0
     if incremental:
-        j = pair_partner[i]
-        if j >= 0 and counter[j] != pair_pcount[i]:
+        j = idd[i, PAIR_PARTNER]
+        if j >= 0 and idd[j, COUNTER] != idd[i, PAIR_PCOUNT]:
             incremental = False  # the remembered contact is stale: scan everything
         else:
-            pbest = pair_t[i] - t
+            pbest = fd[i, PAIR_T] - t
             ppartner = j
-            ppcount = pair_pcount[i]
-    s = species[i]
-    cxi = cx[i]
-    cyi = cy[i]
-    for u in range(level_mult.shape[0]):
-        k = reach_k[s, u]
-        m = level_mult[u]
+            ppcount = idd[i, PAIR_PCOUNT]
+    s = idd[i, SPECIES]
+    for u in range(n_species):
+        k = grid[G_HEADER + 4 * n_species + s * n_species + u]
+        m = grid[G_HEADER + u]
+        row = grid[G_HEADER + n_species + u]
+        off = grid[G_HEADER + 3 * n_species + u]
         lx0 = max(cxi - k, 0) // m
         lx1 = min(cxi + k, nx - 1) // m
         ly0 = max(cyi - k, 0) // m
@@ -147,8 +182,6 @@ def predict(
             ox1 = min(old_cx + k, nx - 1)
             oy0 = max(old_cy - k, 0)
             oy1 = min(old_cy + k, ny - 1)
-        row = level_nx[u]
-        off = level_off[u]
         for part in range(4 if partial else 1):
             # the new block, or after a crossing its parts outside the old block:
             # columns left/right of it (all rows), then rows below/above it
@@ -173,29 +206,29 @@ def predict(
                     j = heads[off + ly * row + lx]
                     while j >= 0:
                         if j != i:
-                            dt = t - t_local[j]
-                            dx = xi - (x[j] + vx[j] * dt)
-                            dy = yi - (y[j] + vy[j] * dt - 0.5 * g * dt * dt)
-                            dvx = vxi - vx[j]
-                            dvy = vyi - (vy[j] - g * dt)
-                            tau = pair_contact_time(dx, dy, dvx, dvy, ri + radius[j])
+                            dt = t - fd[j, T_LOCAL]
+                            dx = xi - (fd[j, X] + fd[j, VX] * dt)
+                            dy = yi - (fd[j, Y] + fd[j, VY] * dt - 0.5 * g * dt * dt)
+                            dvx = vxi - fd[j, VX]
+                            dvy = vyi - (fd[j, VY] - g * dt)
+                            tau = pair_contact_time(dx, dy, dvx, dvy, ri + fd[j, RADIUS])
                             if tau < pbest:
                                 pbest = tau
                                 ppartner = j
-                                ppcount = counter[j]
-                        j = nxt[j]
-    pair_t[i] = t + pbest
-    pair_partner[i] = ppartner
-    pair_pcount[i] = ppcount
+                                ppcount = idd[j, COUNTER]
+                        j = idd[j, NXT]
+    fd[i, PAIR_T] = t + pbest
+    idd[i, PAIR_PARTNER] = ppartner
+    idd[i, PAIR_PCOUNT] = ppcount
     if pbest < best:
         best = pbest
         kind = PAIR
         partner = ppartner
         pcount = ppcount
-    ev_t[i] = t + best if kind != NONE else INF
-    ev_kind[i] = kind
-    ev_partner[i] = partner
-    ev_pcount[i] = pcount
+    fd[i, EV_T] = t + best if kind != NONE else INF
+    idd[i, EV_KIND] = kind
+    idd[i, EV_PARTNER] = partner
+    idd[i, EV_PCOUNT] = pcount
 
 
 @numba.njit(cache=True)
@@ -212,14 +245,7 @@ def thermal_floor_velocity(rng, temperature, mass):
 
 
 @numba.njit(cache=True)
-def run_events(
-    t_stop, max_pairs,
-    x, y, vx, vy, t_local, t_last, radius, mass, species, counter,
-    cx, cy, nxt, prv, heads,
-    ev_t, ev_kind, ev_partner, ev_pcount, pair_t, pair_partner, pair_pcount, tree,
-    rng, counts, clock,
-    fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k,
-):
+def run_events(t_stop, max_pairs, fd, idd, heads, tree, rng, counts, clock, fp, grid):
     """Process events in time order until the next one lies beyond ``t_stop`` or
     ``counts[C_PAIR]`` reaches ``max_pairs``.
 
@@ -234,152 +260,140 @@ def run_events(
     t_c = fp[P_TC]
     thermal = fp[P_THERMAL] > 0.0
     T_G = fp[P_TG]
+    ev_t = fd[:, EV_T]
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
         i = tree[1]
-        t = ev_t[i]
+        t = fd[i, EV_T]
         if t > t_stop:
             clock[0] = t_stop
             return 0
         clock[0] = t
-        kind = ev_kind[i]
+        kind = idd[i, EV_KIND]
         if kind == PAIR:
-            j = ev_partner[i]
-            if counter[j] != ev_pcount[i]:
+            j = idd[i, EV_PARTNER]
+            if idd[j, COUNTER] != idd[i, EV_PCOUNT]:
                 counts[C_STALE] += 1
-                advance(x, y, vx, vy, t_local, i, t, g)
-                predict(i, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx, cy,
-                        nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
-                        pair_t, pair_partner, pair_pcount,
-                        fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
+                advance(fd, i, t, g)
+                predict(i, t, -1, -1, fd, idd, heads, fp, grid)
                 tree_update(tree, ev_t, i)
                 continue
-            advance(x, y, vx, vy, t_local, i, t, g)
-            advance(x, y, vx, vy, t_local, j, t, g)
-            dx = x[i] - x[j]
-            dy = y[i] - y[j]
+            advance(fd, i, t, g)
+            advance(fd, j, t, g)
+            dx = fd[i, X] - fd[j, X]
+            dy = fd[i, Y] - fd[j, Y]
             dist = math.sqrt(dx * dx + dy * dy)
             ex = dx / dist
             ey = dy / dist
             # TC model: elastic if either disc collided less than t_c ago
             restitution = alpha
-            if t - t_last[i] < t_c or t - t_last[j] < t_c:
+            if t - fd[i, T_LAST] < t_c or t - fd[j, T_LAST] < t_c:
                 restitution = 1.0
                 if alpha < 1.0:
                     counts[C_TC] += 1
-            collide_pair(vx, vy, mass, i, j, ex, ey, restitution)
-            t_last[i] = t
-            t_last[j] = t
-            counter[i] += 1
-            counter[j] += 1
+            vn = (fd[i, VX] - fd[j, VX]) * ex + (fd[i, VY] - fd[j, VY]) * ey
+            if vn < 0.0:
+                ji, jj = pair_impulse(vn, fd[i, MASS], fd[j, MASS], restitution)
+                fd[i, VX] -= ji * ex
+                fd[i, VY] -= ji * ey
+                fd[j, VX] += jj * ex
+                fd[j, VY] += jj * ey
+            fd[i, T_LAST] = t
+            fd[j, T_LAST] = t
+            idd[i, COUNTER] += 1
+            idd[j, COUNTER] += 1
             counts[C_PAIR] += 1
-            predict(i, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx, cy,
-                    nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
-                    pair_t, pair_partner, pair_pcount,
-                    fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
+            predict(i, t, -1, -1, fd, idd, heads, fp, grid)
             tree_update(tree, ev_t, i)
-            predict(j, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx, cy,
-                    nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
-                    pair_t, pair_partner, pair_pcount,
-                    fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
+            predict(j, t, -1, -1, fd, idd, heads, fp, grid)
             tree_update(tree, ev_t, j)
             continue
-        advance(x, y, vx, vy, t_local, i, t, g)
+        advance(fd, i, t, g)
         old_cx = -1
         old_cy = -1
         if kind == WALL:
-            code = ev_partner[i]
+            code = idd[i, EV_PARTNER]
             if code == WALL_FLOOR:
                 counts[C_FLOOR] += 1
                 if thermal:
-                    vx[i], vy[i] = thermal_floor_velocity(rng, T_G, mass[i])
+                    fd[i, VX], fd[i, VY] = thermal_floor_velocity(rng, T_G, fd[i, MASS])
                 else:
-                    vy[i] = abs(vy[i])
+                    fd[i, VY] = abs(fd[i, VY])
             elif code == WALL_LEFT:
                 counts[C_WALL] += 1
-                vx[i] = abs(vx[i])
+                fd[i, VX] = abs(fd[i, VX])
             elif code == WALL_RIGHT:
                 counts[C_WALL] += 1
-                vx[i] = -abs(vx[i])
+                fd[i, VX] = -abs(fd[i, VX])
             elif code == WALL_CEILING:
                 counts[C_WALL] += 1
-                vy[i] = -abs(vy[i])
+                fd[i, VY] = -abs(fd[i, VY])
             elif code == PARTITION_LEFT_FACE:
                 counts[C_PARTITION] += 1
-                vx[i] = -abs(vx[i])
+                fd[i, VX] = -abs(fd[i, VX])
             elif code == PARTITION_RIGHT_FACE:
                 counts[C_PARTITION] += 1
-                vx[i] = abs(vx[i])
-            counter[i] += 1
+                fd[i, VX] = abs(fd[i, VX])
+            idd[i, COUNTER] += 1
         elif kind == CORNER:
             counts[C_CORNER] += 1
-            nxv = x[i] - 0.5 * W
-            nyv = y[i] - wall_h
+            nxv = fd[i, X] - 0.5 * W
+            nyv = fd[i, Y] - wall_h
             norm = math.sqrt(nxv * nxv + nyv * nyv)
             nxv /= norm
             nyv /= norm
-            vn = vx[i] * nxv + vy[i] * nyv
+            vn = fd[i, VX] * nxv + fd[i, VY] * nyv
             if vn < 0.0:
-                vx[i] -= 2.0 * vn * nxv
-                vy[i] -= 2.0 * vn * nyv
-            counter[i] += 1
+                fd[i, VX] -= 2.0 * vn * nxv
+                fd[i, VY] -= 2.0 * vn * nyv
+            idd[i, COUNTER] += 1
         elif kind == CROSS:
             counts[C_CELL] += 1
-            s = species[i]
-            old = level_cell(cx[i], cy[i], s, level_mult, level_nx, level_off)
-            direction = ev_partner[i]
-            old_cx = cx[i]
-            old_cy = cy[i]
+            s = idd[i, SPECIES]
+            old_cx = idd[i, CX]
+            old_cy = idd[i, CY]
+            old = level_cell(old_cx, old_cy, s, grid)
+            direction = idd[i, EV_PARTNER]
             if direction == CROSS_RIGHT:
-                cx[i] += 1
+                idd[i, CX] += 1
             elif direction == CROSS_LEFT:
-                cx[i] -= 1
+                idd[i, CX] -= 1
             elif direction == CROSS_UP:
-                cy[i] += 1
+                idd[i, CY] += 1
             elif direction == CROSS_DOWN:
-                cy[i] -= 1
-            new = level_cell(cx[i], cy[i], s, level_mult, level_nx, level_off)
+                idd[i, CY] -= 1
+            new = level_cell(idd[i, CX], idd[i, CY], s, grid)
             if new != old:
-                cell_remove(i, old, heads, nxt, prv)
-                cell_insert(i, new, heads, nxt, prv)
-        predict(i, t, old_cx, old_cy, x, y, vx, vy, t_local, radius, species, counter, cx,
-                cy, nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
-                pair_t, pair_partner, pair_pcount,
-                fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
+                cell_remove(i, old, heads, idd)
+                cell_insert(i, new, heads, idd)
+        predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid)
         tree_update(tree, ev_t, i)
 
 
 @numba.njit(cache=True)
-def initialise(
-    t, x, y, vx, vy, t_local, radius, species, counter, cx, cy, nxt, prv, heads,
-    ev_t, ev_kind, ev_partner, ev_pcount, pair_t, pair_partner, pair_pcount, tree,
-    fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k,
-):
+def initialise(t, fd, idd, heads, tree, fp, grid):
     """Sort discs into cells, predict every disc's first event, build the tree.
 
-    All discs must be synchronised at time ``t`` (``t_local == t``).
+    All discs must be synchronised at time ``t`` (``T_LOCAL == t``).
     """
     c0 = fp[P_C0]
-    nx = grid_n[0]
-    ny = grid_n[1]
+    nx = grid[G_NX]
+    ny = grid[G_NY]
     heads[:] = -1
-    for i in range(x.shape[0]):
-        cx[i] = min(max(int(math.floor(x[i] / c0)), 0), nx - 1)
-        cy[i] = min(max(int(math.floor(y[i] / c0)), 0), ny - 1)
-        cell_insert(i, level_cell(cx[i], cy[i], species[i], level_mult, level_nx, level_off),
-                    heads, nxt, prv)
-    for i in range(x.shape[0]):
-        predict(i, t, -1, -1, x, y, vx, vy, t_local, radius, species, counter, cx,
-                cy, nxt, heads, ev_t, ev_kind, ev_partner, ev_pcount,
-                pair_t, pair_partner, pair_pcount,
-                fp, grid_n, level_mult, level_nx, level_ny, level_off, reach_k)
-    tree_build(tree, ev_t)
+    for i in range(fd.shape[0]):
+        cx = min(max(int(math.floor(fd[i, X] / c0)), 0), nx - 1)
+        cy = min(max(int(math.floor(fd[i, Y] / c0)), 0), ny - 1)
+        idd[i, CX] = cx
+        idd[i, CY] = cy
+        cell_insert(i, level_cell(cx, cy, idd[i, SPECIES], grid), heads, idd)
+    for i in range(fd.shape[0]):
+        predict(i, t, -1, -1, fd, idd, heads, fp, grid)
+    tree_build(tree, fd[:, EV_T])
 
 
 @numba.njit(cache=True)
-def observe(t, x, y, vx, vy, t_local, mass, species, n_species, half, g,
-            n_left, temperature, mean_height):
+def observe(t, fd, idd, n_species, half, g, n_left, temperature, mean_height):
     """Observables at time ``t`` (state not modified), written into the outputs.
 
     ``n_left[s]``: fraction of species ``s`` with centre at ``x < W/2``;
@@ -392,11 +406,11 @@ def observe(t, x, y, vx, vy, t_local, mass, species, n_species, half, g,
     energy = np.zeros(n_species)
     height = np.zeros((n_species, 2))
     per_side = np.zeros((n_species, 2))
-    for i in range(x.shape[0]):
-        xi, yi, vxi, vyi = position_at(x, y, vx, vy, t_local, i, t, g)
-        s = species[i]
+    for i in range(fd.shape[0]):
+        xi, yi, vxi, vyi = position_at(fd, i, t, g)
+        s = idd[i, SPECIES]
         count[s] += 1.0
-        energy[s] += 0.5 * mass[i] * (vxi * vxi + vyi * vyi)
+        energy[s] += 0.5 * fd[i, MASS] * (vxi * vxi + vyi * vyi)
         side = 0 if xi < half else 1
         if side == 0:
             left[s] += 1.0
@@ -412,7 +426,7 @@ def observe(t, x, y, vx, vy, t_local, mass, species, n_species, half, g,
 
 
 @numba.njit(cache=True)
-def positions_at(t, x, y, vx, vy, t_local, g, out_x, out_y, out_vx, out_vy):
-    """All discs' positions and velocities at time ``t`` into the ``out_*`` arrays."""
-    for i in range(x.shape[0]):
-        out_x[i], out_y[i], out_vx[i], out_vy[i] = position_at(x, y, vx, vy, t_local, i, t, g)
+def positions_at(t, fd, g, out):
+    """All discs' ``(x, y, vx, vy)`` at time ``t`` into ``out`` [N, 4]."""
+    for i in range(fd.shape[0]):
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = position_at(fd, i, t, g)

@@ -36,6 +36,18 @@ def pair_contact_time(dx, dy, dvx, dvy, sigma):
 
 
 @numba.njit(cache=True)
+def pair_impulse(vn, mi, mj, restitution):
+    """Velocity changes along the normal for a collision with normal relative
+    velocity ``vn < 0``: disc ``i`` loses ``ji * eps``, disc ``j`` gains ``jj * eps``.
+
+    ``ji = (1 + alpha) m_j / (m_i + m_j) vn`` (and ``i <-> j``): with equal
+    masses, ``(1 + alpha)/2 vn``, the paper's eq. (1).
+    """
+    impulse = (1.0 + restitution) * vn / (mi + mj)
+    return impulse * mj, impulse * mi
+
+
+@numba.njit(cache=True)
 def collide_pair(vx, vy, mass, i, j, ex, ey, restitution):
     """Apply the smooth inelastic collision rule to discs ``i`` and ``j`` in place.
 
@@ -48,11 +60,9 @@ def collide_pair(vx, vy, mass, i, j, ex, ey, restitution):
     vn = (vx[i] - vx[j]) * ex + (vy[i] - vy[j]) * ey
     if vn >= 0.0:
         return vn
-    mi = mass[i]
-    mj = mass[j]
-    impulse = (1.0 + restitution) * vn / (mi + mj)
-    vx[i] -= impulse * mj * ex
-    vy[i] -= impulse * mj * ey
-    vx[j] += impulse * mi * ex
-    vy[j] += impulse * mi * ey
+    ji, jj = pair_impulse(vn, mass[i], mass[j], restitution)
+    vx[i] -= ji * ex
+    vy[i] -= ji * ey
+    vx[j] += jj * ex
+    vy[j] += jj * ey
     return vn

@@ -23,10 +23,10 @@ def tree_size(n: int) -> int:
 
 
 def new_tree(n: int) -> np.ndarray:
-    """An int32 tree of ``2P`` nodes with leaves ``0..n-1`` and empty (-1) padding."""
+    """An int64 tree of ``2P`` nodes with leaves ``0..n-1`` and empty (-1) padding."""
     p = tree_size(n)
-    tree = np.full(2 * p, -1, dtype=np.int32)
-    tree[p : p + n] = np.arange(n, dtype=np.int32)
+    tree = np.full(2 * p, -1, dtype=np.int64)
+    tree[p : p + n] = np.arange(n, dtype=np.int64)
     return tree
 
 

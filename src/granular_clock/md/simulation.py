@@ -18,10 +18,10 @@ import numpy as np
 
 from granular_clock.config import SimulationConfig
 from granular_clock.errors import FileFormatError
-from granular_clock.md import engine
-from granular_clock.md.cells import build_levels
+from granular_clock.md import engine, layout
+from granular_clock.md.cells import build_levels, pack_grid
 from granular_clock.md.initial import maxwell_velocities, place_discs
-from granular_clock.md.queue import new_tree, tree_size
+from granular_clock.md.queue import tree_size
 from granular_clock.md.rng import seed_state
 from granular_clock.md.state import DYNAMIC_ARRAYS, empty_state
 
@@ -48,7 +48,7 @@ class Simulation:
     def __init__(self, config: SimulationConfig, *, state: dict[str, np.ndarray] | None = None):
         self.config = config
         counts = [s.count for s in config.species]
-        self.species = np.repeat(np.arange(len(counts), dtype=np.int32), counts)
+        self.species = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
         diam = np.array([s.diameter for s in config.species])
         self.diameter = diam[self.species]
         self.radius = 0.5 * self.diameter
@@ -67,16 +67,7 @@ class Simulation:
         self.fp[engine.P_TC] = config.t_c
         self.fp[engine.P_C0] = levels["c0"]
         self.fp[engine.P_THERMAL] = 1.0 if config.floor == "thermal" else 0.0
-        self.grid_n = np.array([levels["nx"], levels["ny"]], dtype=np.int32)
-        self._static = (
-            self.fp,
-            self.grid_n,
-            levels["level_mult"],
-            levels["level_nx"],
-            levels["level_ny"],
-            levels["level_off"],
-            levels["reach_k"],
-        )
+        self.grid = pack_grid(levels)
         if state is None:
             self.state = self._initial_state()
         else:
@@ -98,21 +89,34 @@ class Simulation:
         x, y = place_discs(self.radius, regions, cfg.W, cfg.H, cfg.wall_height, rng)
         t0 = cfg.initial_velocity_temperature or cfg.T_G
         vx, vy = maxwell_velocities(self.mass, t0, rng)
+        self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
+        self.state["rng"][:] = seed_state(cfg.seed, stream=1)
+        self.set_discs(x, y, vx, vy)
+        return self.state
+
+    def set_discs(
+        self, x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, t: float = 0.0
+    ) -> None:
+        """Replace every disc's position and velocity (shape [N] each) at time ``t``.
+
+        Cells, events and the queue are rebuilt; collision counters, TC clocks and
+        event counts start afresh; the random stream is kept.  The caller is
+        responsible for a valid (non-overlapping, inside the box) configuration.
+        """
+        rng = self.state["rng"].copy()
         state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
-        state["x"][:] = x
-        state["y"][:] = y
-        state["vx"][:] = vx
-        state["vy"][:] = vy
-        state["tree"] = new_tree(self.n)
-        state["rng"] = seed_state(cfg.seed, stream=1)
-        s = state
-        engine.initialise(
-            0.0, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.radius, self.species,
-            s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"], s["heads"],
-            s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["pair_t"],
-            s["pair_partner"], s["pair_pcount"], s["tree"], *self._static,
-        )
-        return state
+        state["rng"][:] = rng
+        fd = state["fdisc"]
+        for col, value in ((layout.X, x), (layout.Y, y), (layout.VX, vx), (layout.VY, vy)):
+            fd[:, col] = np.asarray(value, dtype=np.float64)
+        fd[:, layout.T_LOCAL] = t
+        fd[:, layout.RADIUS] = self.radius
+        fd[:, layout.MASS] = self.mass
+        state["idisc"][:, layout.SPECIES] = self.species
+        state["clock"][0] = t
+        engine.initialise(float(t), fd, state["idisc"], state["heads"], state["tree"],
+                          self.fp, self.grid)
+        self.state = state
 
     def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         expected = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
@@ -125,10 +129,23 @@ class Simulation:
                 raise FileFormatError(
                     f"saved state array {name!r} has dtype {arr.dtype} and shape {arr.shape}, "
                     f"expected {np.dtype(dtype)} and {expected[name].shape}: it belongs to "
-                    "another system"
+                    "another system or another engine version"
                 )
             out[name] = np.array(arr, copy=True)
+        if not np.array_equal(out["fdisc"][:, layout.RADIUS], self.radius) or not np.array_equal(
+            out["idisc"][:, layout.SPECIES], self.species
+        ):
+            raise FileFormatError("saved state holds other discs than the configuration")
         return out
+
+    def disc(self, name: str) -> np.ndarray:
+        """View of one per-disc column of the state (``"x"``, ``"counter"``, ...;
+        names in :mod:`granular_clock.md.layout`), shape [N]."""
+        if name in layout.FDISC_NAMES:
+            return self.state["fdisc"][:, layout.FDISC_NAMES.index(name)]
+        if name in layout.IDISC_NAMES:
+            return self.state["idisc"][:, layout.IDISC_NAMES.index(name)]
+        raise KeyError(f"no per-disc column {name!r}")
 
     # -- running -----------------------------------------------------------------------
     @property
@@ -155,12 +172,8 @@ class Simulation:
         limit = np.iinfo(np.int64).max if max_collisions is None else int(max_collisions)
         s = self.state
         status = engine.run_events(
-            float(t_stop), limit,
-            s["x"], s["y"], s["vx"], s["vy"], s["t_local"], s["t_last"], self.radius,
-            self.mass, self.species, s["counter"], s["cx"], s["cy"], s["nxt"], s["prv"],
-            s["heads"], s["ev_t"], s["ev_kind"], s["ev_partner"], s["ev_pcount"], s["pair_t"],
-            s["pair_partner"], s["pair_pcount"], s["tree"], s["rng"], s["counts"], s["clock"],
-            *self._static,
+            float(t_stop), limit, s["fdisc"], s["idisc"], s["heads"], s["tree"], s["rng"],
+            s["counts"], s["clock"], self.fp, self.grid,
         )
         return status == 1
 
@@ -170,22 +183,17 @@ class Simulation:
         n_left = np.zeros(self.n_species)
         temperature = np.zeros(self.n_species)
         mean_height = np.zeros((self.n_species, 2))
-        s = self.state
         engine.observe(
-            self.time, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.mass, self.species,
-            self.n_species, 0.5 * self.config.W, self.config.g, n_left, temperature, mean_height,
+            self.time, self.state["fdisc"], self.state["idisc"], self.n_species,
+            0.5 * self.config.W, self.config.g, n_left, temperature, mean_height,
         )
         return {"n_left": n_left, "temperature": temperature, "mean_height": mean_height}
 
     def snapshot(self) -> dict[str, np.ndarray]:
         """Positions and velocities of all discs now, shape [N] each."""
-        out = {k: np.empty(self.n) for k in ("x", "y", "vx", "vy")}
-        s = self.state
-        engine.positions_at(
-            self.time, s["x"], s["y"], s["vx"], s["vy"], s["t_local"], self.config.g,
-            out["x"], out["y"], out["vx"], out["vy"],
-        )
-        return out
+        out = np.empty((self.n, 4))
+        engine.positions_at(self.time, self.state["fdisc"], self.config.g, out)
+        return {k: out[:, c].copy() for c, k in enumerate(("x", "y", "vx", "vy"))}
 
     def final_arrays(self) -> dict[str, np.ndarray]:
         """The ``final`` group of a run file: snapshot plus diameter, mass, species."""
