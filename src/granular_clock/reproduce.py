@@ -443,10 +443,7 @@ def reproduce(
         ``runs``, ``figures`` (file names), ``missing`` (figures that could not be
         drawn, with the reason), and per-figure data.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # figures are saved and closed, never shown
 
     plan = get_plan(preset, **changes)
     log = _Log(log_stream)

@@ -83,6 +83,9 @@ def animate_command(args: argparse.Namespace) -> int:
 
 
 def reproduce_command(args: argparse.Namespace) -> int:
+    import matplotlib
+
+    matplotlib.use("Agg")
     from granular_clock.reproduce import reproduce
 
     summary = reproduce(
