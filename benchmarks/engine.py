@@ -5,7 +5,8 @@ paper's mixture at ``gamma = 0.58`` (500 small + 100 big discs, size ratio 8,
 W = 200, H = 185) and on copies widened to 10x and 100x the discs (W scaled by the
 same factor, H kept: same area fraction, same floor coverage, same gamma).  The
 start of each run (from the Fig. 1a state) is a transient; the rate printed is
-over the whole run, set-up included.
+over the whole run, set-up included, per wall-clock second and per CPU second of
+the process (the latter is what to compare on a machine shared with other work).
 
 Usage::
 
@@ -42,7 +43,9 @@ def measure(n_discs: int, collisions: int) -> dict:
     config = system(n_discs, collisions)
     # warm-up: compile (or load from cache) outside the timed run
     simulate(config.replace(collisions=1000), handle_signals=False)
+    cpu_start = time.process_time()
     result = simulate(config, handle_signals=False)
+    cpu = time.process_time() - cpu_start
     wall = result.wall_seconds
     counts = result.event_counts
     events = sum(v for k, v in counts.items() if k != "tc_elastic")
@@ -53,7 +56,9 @@ def measure(n_discs: int, collisions: int) -> dict:
         "collisions": result.collisions_this_session,
         "simulated_time": float(result.final["t"]),
         "wall_seconds": wall,
+        "cpu_seconds": cpu,
         "collisions_per_second": result.collisions_this_session / wall,
+        "collisions_per_cpu_second": result.collisions_this_session / cpu,
         "events_per_second": events / wall,
         "events_per_second_by_kind": {k: v / wall for k, v in counts.items()},
         "events_per_collision_by_kind": {
@@ -92,7 +97,8 @@ def main() -> None:
         print(f"N = {row['n_discs']:>6}: {row['collisions_per_second']:>11,.0f} collisions/s "
               f"(cost per collision x{base / row['collisions_per_second']:.2f} of N = "
               f"{rows[0]['n_discs']}), {row['events_per_second']:,.0f} events/s, "
-              f"{row['collisions']:,} collisions in {row['wall_seconds']:.1f} s")
+              f"{row['collisions']:,} collisions in {row['wall_seconds']:.1f} s "
+              f"({row['collisions_per_cpu_second']:,.0f} per CPU second)")
         print(f"           events by kind: {kinds}")
     print(f"second CLI run start-up (tiny run, cached kernels): {startup:.2f} s")
 
