@@ -28,6 +28,7 @@ from granular_clock.analysis.regimes import (
 from granular_clock.analysis.signals import as_signal
 from granular_clock.analysis.spectrum import NotComputedError, SpectralPeak, Spectrum
 from granular_clock.analysis.stationary import stationary_part, transient_end
+from granular_clock.analysis.summary import analyze_signal
 
 __all__ = [
     "REGIMES",
@@ -35,6 +36,7 @@ __all__ = [
     "NotComputedError",
     "PhaseLag",
     "RegimeCriteria",
+    "analyze_signal",
     "RegimeThresholds",
     "SpectralPeak",
     "Spectrum",
