@@ -78,3 +78,19 @@ def test_thresholds_can_be_changed_and_are_checked():
     assert classify(T, x, thresholds=RegimeThresholds(asymmetry=0.1)) == "asymmetric"
     with pytest.raises(UserInputError, match="asymmetry must be in"):
         RegimeThresholds(asymmetry=0.7)
+
+
+def test_frozen_state_with_a_noisy_species_about_one_half_is_asymmetric():
+    # seen in the simulation at gamma = 0.33: the small discs are frozen in box R
+    # (n = 0.05), the big ones hover at 1/2 and their noise once reaches both sides
+    rng = np.random.default_rng(5)
+    n = 4000
+    t = np.arange(n) * 5.0
+    small = 0.05 + 0.01 * rng.standard_normal(n)
+    big = 0.5 + 0.03 * rng.standard_normal(n)
+    big[1300:1400] += 0.2
+    big[2600:2700] -= 0.2
+    criteria = regime_criteria(t, np.column_stack([small, big]), t_min=0.0)
+    assert criteria.species[1].switches >= 1
+    assert criteria.species[1].asymmetry_amplitude < 0.15
+    assert criteria.regime == "asymmetric"

@@ -9,8 +9,10 @@ the stationary part, in this order; the first that holds wins.
    spectral peak period; it makes at least ``min_cycles`` (6) cycles whose
    durations have a coefficient of variation ``<= max_period_cv`` (0.5); and its
    oscillation amplitude is ``>= min_oscillation_amplitude`` (0.1).
-2. **asymmetric** -- no species switches side (see below) and some species has
-   ``|<n> - 1/2| >= asymmetry`` (0.15).
+2. **asymmetric** -- some species has ``|<n> - 1/2| >= asymmetry`` (0.15) and no
+   species with ``A_asym >= asymmetry`` switches side (see below): a species that
+   hovers about 1/2, whose noise may carry it briefly across both sides, does not
+   make a frozen state intermittent.
 3. **intermittent** -- some species with ``A_asym >= asymmetry`` switches side at
    least ``min_switches`` (1) times.
 4. **homogeneous** -- anything else: no clear oscillation, offset or switching.
@@ -244,8 +246,8 @@ def regime_criteria(
     a = thresholds.asymmetry
     if all(c.oscillating for c in per_species):
         regime = "periodic"
-    elif all(c.switches == 0 for c in per_species) and any(
-        abs(c.mean_offset) >= a for c in per_species
+    elif any(abs(c.mean_offset) >= a for c in per_species) and all(
+        c.switches == 0 for c in per_species if c.asymmetry_amplitude >= a
     ):
         regime = "asymmetric"
     elif any(
