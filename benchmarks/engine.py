@@ -67,6 +67,36 @@ def measure(n_discs: int, collisions: int) -> dict:
     }
 
 
+def overhead(collisions: int) -> dict:
+    """CPU cost of sampling (default grid), checkpoints (default interval, and every
+    second) and a progress callback, against a bare run of the same trajectory."""
+    import tempfile
+    from pathlib import Path
+
+    base = system(600, collisions)
+    simulate(base.replace(collisions=1000), handle_signals=False)  # warm-up
+
+    def cpu(config, **kwargs) -> float:
+        start = time.process_time()
+        simulate(config, handle_signals=False, **kwargs)
+        return time.process_time() - start
+
+    calls = []
+    with tempfile.TemporaryDirectory() as folder:
+        out = Path(folder) / "bench.h5"
+        bare = cpu(base.replace(sample_interval=1e12))
+        default = cpu(base, out=out, progress=lambda t, c: calls.append(c))
+        frequent = cpu(base.replace(checkpoint_interval=1.0), out=out,
+                       progress=lambda t, c: calls.append(c))
+    return {
+        "bare_cpu_seconds": bare,
+        "default_cpu_seconds": default,
+        "checkpoint_every_second_cpu_seconds": frequent,
+        "default_overhead_percent": 100 * (default - bare) / bare,
+        "checkpoint_every_second_overhead_percent": 100 * (frequent - bare) / bare,
+    }
+
+
 def startup_seconds() -> float:
     """Wall time of a second, cached CLI run of a tiny simulation."""
     cmd = [sys.executable, "-m", "granular_clock.cli", "simulate", "--duration", "0.01",
@@ -84,12 +114,16 @@ def main() -> None:
     parser.add_argument("--collisions", type=float, default=2e6,
                         help="collisions per run (2e6)")
     parser.add_argument("--json", action="store_true", help="machine-readable output")
+    parser.add_argument("--no-overhead", action="store_true",
+                        help="skip the sampling/checkpoint/progress overhead measurement")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     rows = [measure(n, int(args.collisions)) for n in sizes]
     startup = startup_seconds()
+    costs = None if args.no_overhead else overhead(int(args.collisions))
     if args.json:
-        print(json.dumps({"runs": rows, "cli_startup_seconds": startup}, indent=2))
+        print(json.dumps({"runs": rows, "cli_startup_seconds": startup, "overhead": costs},
+                         indent=2))
         return
     base = rows[0]["collisions_per_second"]
     for row in rows:
@@ -101,6 +135,11 @@ def main() -> None:
               f"({row['collisions_per_cpu_second']:,.0f} per CPU second)")
         print(f"           events by kind: {kinds}")
     print(f"second CLI run start-up (tiny run, cached kernels): {startup:.2f} s")
+    if costs is not None:
+        print(f"sampling every 5 time units + file with checkpoints every 60 s + progress: "
+              f"{costs['default_overhead_percent']:+.1f} % CPU over a bare run; with a "
+              f"checkpoint every second: "
+              f"{costs['checkpoint_every_second_overhead_percent']:+.1f} %")
 
 
 if __name__ == "__main__":
