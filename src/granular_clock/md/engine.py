@@ -245,7 +245,7 @@ def thermal_floor_velocity(rng, temperature, mass):
 
 
 @numba.njit(cache=True)
-def run_events(t_stop, max_pairs, fd, idd, heads, tree, rng, counts, clock, fp, grid):
+def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid):
     """Process events in time order until the next one lies beyond ``t_stop`` or
     ``counts[C_PAIR]`` reaches ``max_pairs``.
 
@@ -260,12 +260,11 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, rng, counts, clock, fp, 
     t_c = fp[P_TC]
     thermal = fp[P_THERMAL] > 0.0
     T_G = fp[P_TG]
-    ev_t = fd[:, EV_T]
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
         i = tree[1]
-        t = fd[i, EV_T]
+        t = tree_t[1]
         if t > t_stop:
             clock[0] = t_stop
             return 0
@@ -277,7 +276,7 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, rng, counts, clock, fp, 
                 counts[C_STALE] += 1
                 advance(fd, i, t, g)
                 predict(i, t, -1, -1, fd, idd, heads, fp, grid)
-                tree_update(tree, ev_t, i)
+                tree_update(tree, tree_t, i, fd[i, EV_T])
                 continue
             advance(fd, i, t, g)
             advance(fd, j, t, g)
@@ -305,9 +304,9 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, rng, counts, clock, fp, 
             idd[j, COUNTER] += 1
             counts[C_PAIR] += 1
             predict(i, t, -1, -1, fd, idd, heads, fp, grid)
-            tree_update(tree, ev_t, i)
+            tree_update(tree, tree_t, i, fd[i, EV_T])
             predict(j, t, -1, -1, fd, idd, heads, fp, grid)
-            tree_update(tree, ev_t, j)
+            tree_update(tree, tree_t, j, fd[j, EV_T])
             continue
         advance(fd, i, t, g)
         old_cx = -1
@@ -368,11 +367,11 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, rng, counts, clock, fp, 
                 cell_remove(i, old, heads, idd)
                 cell_insert(i, new, heads, idd)
         predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid)
-        tree_update(tree, ev_t, i)
+        tree_update(tree, tree_t, i, fd[i, EV_T])
 
 
 @numba.njit(cache=True)
-def initialise(t, fd, idd, heads, tree, fp, grid):
+def initialise(t, fd, idd, heads, tree, tree_t, fp, grid):
     """Sort discs into cells, predict every disc's first event, build the tree.
 
     All discs must be synchronised at time ``t`` (``T_LOCAL == t``).
@@ -389,7 +388,7 @@ def initialise(t, fd, idd, heads, tree, fp, grid):
         cell_insert(i, level_cell(cx, cy, idd[i, SPECIES], grid), heads, idd)
     for i in range(fd.shape[0]):
         predict(i, t, -1, -1, fd, idd, heads, fp, grid)
-    tree_build(tree, fd[:, EV_T])
+    tree_build(tree, tree_t, fd[:, EV_T])
 
 
 @numba.njit(cache=True)

@@ -87,12 +87,33 @@ class Simulation:
         else:
             regions = [(0.0, cfg.W, 0.0, cfg.H)] * self.n
         x, y = place_discs(self.radius, regions, cfg.W, cfg.H, cfg.wall_height, rng)
+        x, y = self._spatially_ordered(x, y)
         t0 = cfg.initial_velocity_temperature or cfg.T_G
         vx, vy = maxwell_velocities(self.mass, t0, rng)
         self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
         self.state["rng"][:] = seed_state(cfg.seed, stream=1)
         self.set_discs(x, y, vx, vy)
         return self.state
+
+    def _spatially_ordered(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Renumber the discs of each species along a Z-order curve of their cells.
+
+        Neighbours in space then sit close in memory, which keeps the event loop's
+        reads in cache for large systems (discs of a granular bed keep their
+        neighbours for a long time).  Species stay in contiguous blocks.
+        """
+        c0 = float(self.levels["c0"])
+        cx = np.minimum((x / c0).astype(np.int64), int(self.levels["nx"]) - 1)
+        cy = np.minimum((y / c0).astype(np.int64), int(self.levels["ny"]) - 1)
+        key = np.zeros_like(cx)
+        for bit in range(21):
+            key |= ((cx >> bit) & 1) << (2 * bit)
+            key |= ((cy >> bit) & 1) << (2 * bit + 1)
+        order = np.arange(self.n)
+        for s in range(self.n_species):
+            block = np.flatnonzero(self.species == s)
+            order[block] = block[np.argsort(key[block], kind="stable")]
+        return x[order], y[order]
 
     def set_discs(
         self, x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, t: float = 0.0
@@ -115,7 +136,7 @@ class Simulation:
         state["idisc"][:, layout.SPECIES] = self.species
         state["clock"][0] = t
         engine.initialise(float(t), fd, state["idisc"], state["heads"], state["tree"],
-                          self.fp, self.grid)
+                          state["tree_t"], self.fp, self.grid)
         self.state = state
 
     def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -172,8 +193,8 @@ class Simulation:
         limit = np.iinfo(np.int64).max if max_collisions is None else int(max_collisions)
         s = self.state
         status = engine.run_events(
-            float(t_stop), limit, s["fdisc"], s["idisc"], s["heads"], s["tree"], s["rng"],
-            s["counts"], s["clock"], self.fp, self.grid,
+            float(t_stop), limit, s["fdisc"], s["idisc"], s["heads"], s["tree"], s["tree_t"],
+            s["rng"], s["counts"], s["clock"], self.fp, self.grid,
         )
         return status == 1
 

@@ -5,7 +5,8 @@ Dynamic arrays (saved in checkpoints, bit for bit):
 - ``fdisc`` float64 ``[N, NF]`` and ``idisc`` int64 ``[N, NI]``: per-disc data,
   columns named in :mod:`granular_clock.md.layout`;
 - ``heads`` int64 ``[n_cells]``: first disc of each level cell;
-- ``tree`` int64 ``[2P]``: the event queue (:mod:`granular_clock.md.queue`);
+- ``tree`` int64 and ``tree_t`` float64 ``[2P]``: the event queue
+  (:mod:`granular_clock.md.queue`);
 - ``rng`` uint64 ``[4]``: the engine's random stream; ``counts`` int64 ``[8]``:
   event counters (:data:`granular_clock.md.engine.EVENT_KINDS`); ``clock``
   float64 ``[1]``: current time.
@@ -23,6 +24,7 @@ DYNAMIC_ARRAYS: dict[str, type] = {
     "idisc": np.int64,
     "heads": np.int64,
     "tree": np.int64,
+    "tree_t": np.float64,
     "rng": np.uint64,
     "counts": np.int64,
     "clock": np.float64,
@@ -38,11 +40,13 @@ def empty_state(n: int, n_cells: int, tree_leaves: int) -> dict[str, np.ndarray]
     idisc[:, PRV] = -1
     tree = np.full(2 * tree_leaves, -1, dtype=np.int64)
     tree[tree_leaves : tree_leaves + n] = np.arange(n)
+    tree_t = np.full(2 * tree_leaves, np.inf)
     return {
         "fdisc": fdisc,
         "idisc": idisc,
         "heads": np.full(n_cells, -1, dtype=np.int64),
         "tree": tree,
+        "tree_t": tree_t,
         "rng": np.zeros(4, dtype=np.uint64),
         "counts": np.zeros(len(EVENT_KINDS), dtype=np.int64),
         "clock": np.zeros(1, dtype=np.float64),
