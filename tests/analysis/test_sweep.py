@@ -283,7 +283,8 @@ def test_cli_exit_2_in_a_subprocess(local: SweepResult, tmp_path):
 
 
 def test_eggers_pitchfork_fixed_points():
-    from granular_clock.plots.sweep import EGGERS_A_CRITICAL, eggers_branches, eggers_rhs
+    from granular_clock.model.eggers import eggers_rhs
+    from granular_clock.plots.sweep import EGGERS_A_CRITICAL, eggers_branches
 
     A = np.array([0.2, 0.3, 0.45, 0.49, 0.51, 0.7])
     branches = eggers_branches(A)

@@ -2,11 +2,11 @@
 one-component demon beside the Eggers pitchfork (paper, section 2).
 
 The Eggers one-component model ``dn/dt = -n F(n) + (1 - n) F(1 - n)`` with
-``F(n) = exp(-n^2 / A)`` is solved here directly (:func:`eggers_branches`, a few
-lines of :func:`scipy.optimize.brentq`), so these figures do not depend on the
-model package.  Linearising at ``n = 1/2``: ``f'(1/2) = -2 F(1/2) (1 - 1/(2A))``,
-so the symmetric state loses stability at ``A_c = 1/2`` and two asymmetric
-states ``n_* = 1/2 +- a`` branch off (supercritical pitchfork, ``a ~ sqrt(A_c - A)``).
+``F(n) = exp(-n^2 / A)`` comes from :mod:`granular_clock.model.eggers`
+(:func:`eggers_branches` tabulates its fixed points).  Linearising at
+``n = 1/2``: ``f'(1/2) = -2 F(1/2) (1 - 1/(2A))``, so the symmetric state loses
+stability at ``A_c = 1/2`` and two asymmetric states ``n_* = 1/2 +- a`` branch
+off (supercritical pitchfork, ``a ~ sqrt(A_c - A)``).
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from granular_clock.model.eggers import EGGERS_PITCHFORK_A, eggers_fixed_points
+
 #: Background colour of each regime in the bifurcation diagram.
 REGIME_COLORS = {
     "homogeneous": "#dbe9f6",
@@ -28,17 +30,12 @@ REGIME_COLORS = {
 }
 
 #: Critical ``A`` of the Eggers one-component model.
-EGGERS_A_CRITICAL = 0.5
-
-
-def eggers_rhs(n: ArrayLike, A: float) -> np.ndarray:
-    """``dn/dt = -n F(n) + (1 - n) F(1 - n)``, ``F(n) = exp(-n^2 / A)``."""
-    n = np.asarray(n, dtype=np.float64)
-    return -n * np.exp(-(n**2) / A) + (1 - n) * np.exp(-((1 - n) ** 2) / A)
+EGGERS_A_CRITICAL = EGGERS_PITCHFORK_A
 
 
 def eggers_branches(A_values: ArrayLike) -> dict[str, np.ndarray]:
-    """Fixed points of the Eggers model against ``A``.
+    """Fixed points of the Eggers model against ``A`` (from
+    :func:`granular_clock.model.eggers.eggers_fixed_points`).
 
     Parameters
     ----------
@@ -48,21 +45,20 @@ def eggers_branches(A_values: ArrayLike) -> dict[str, np.ndarray]:
     Returns
     -------
     dict
-        ``A`` [k]; ``asymmetry`` [k], ``|n_* - 1/2|`` of the asymmetric fixed
-        points (``0`` where there are none, ``A >= 1/2``); ``symmetric_stable``
-        [k] bool, whether ``n = 1/2`` is stable (``A > 1/2``).
+        ``A`` [k]; ``asymmetry`` [k], ``|n_* - 1/2|`` of the stable asymmetric
+        fixed points (``0`` where there are none, ``A >= 1/2``);
+        ``symmetric_stable`` [k] bool, whether ``n = 1/2`` is stable.
     """
-    from scipy.optimize import brentq
-
     A_values = np.asarray(A_values, dtype=np.float64)
     asym = np.zeros_like(A_values)
+    stable_sym = np.zeros(A_values.shape, dtype=bool)
     for i, A in enumerate(A_values):
-        if not A > 0:
-            raise ValueError(f"A must be positive, got {A!r}")
-        lo = 0.5 + 1e-9
-        if A < EGGERS_A_CRITICAL and eggers_rhs(lo, A) > 0 > eggers_rhs(1.0, A):
-            asym[i] = brentq(lambda n, A=A: float(eggers_rhs(n, A)), lo, 1.0, xtol=1e-13) - 0.5
-    return {"A": A_values, "asymmetry": asym, "symmetric_stable": A_values > EGGERS_A_CRITICAL}
+        for n, _, stable in eggers_fixed_points(float(A)):
+            if abs(n - 0.5) < 1e-9:
+                stable_sym[i] = stable
+            elif stable:
+                asym[i] = max(asym[i], abs(n - 0.5))
+    return {"A": A_values, "asymmetry": asym, "symmetric_stable": stable_sym}
 
 
 def _table(result: Any):
