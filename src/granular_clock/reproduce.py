@@ -106,6 +106,12 @@ class ReproducePlan:
         and ``phase`` (for :func:`~granular_clock.model.phase_diagram.phase_diagram`)
         dicts; empty means the model's defaults (41 values of ``A``, a 100 x 100
         ``(R, A)`` grid: about a minute).
+    one_component_gammas : tuple of float
+        ``gamma`` values of the one-component demon (paper, section 2: 300 equal
+        discs in a 40 x 40 box, random start; ``()`` skips it), drawn beside the
+        Eggers model's pitchfork in ``one_component.png``.
+    one_component_duration : float
+        Simulated time of each one-component run.
     animation : bool
         Also write ``clock.gif`` of the Fig. 1 run.
     animation_frames : int
@@ -118,18 +124,20 @@ class ReproducePlan:
 
     name: str
     base: SimulationConfig = field(default_factory=lambda: SimulationConfig())
-    sweep_gammas: tuple[float, ...] = (0.3, 0.4, 0.48, 0.58, 0.7, 0.9, 1.2)
+    sweep_gammas: tuple[float, ...] = (0.3, 0.36, 0.4, 0.48, 0.58, 0.7, 0.85, 1.0, 1.2)
     sweep_replicas: int = 1
-    sweep_duration: float = 16000.0
+    sweep_duration: float = 40000.0
     clock_gamma: float = 0.58
-    clock_duration: float = 12000.0
+    clock_duration: float = 20000.0
     snapshot_interval: float = 50.0
     spectrum_gamma: float = 0.48
-    spectrum_duration: float | None = 60000.0
+    spectrum_duration: float | None = 100000.0
     spectrum_collisions: int | None = None
     sample_interval: float = 5.0
     model_t_end: float = 600.0
     fig3: dict = field(default_factory=dict)
+    one_component_gammas: tuple[float, ...] = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.3, 1.6)
+    one_component_duration: float = 2000.0
     animation: bool = True
     animation_frames: int = 200
     workers: int = 2
@@ -156,6 +164,7 @@ class ReproducePlan:
         out = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
         out["base"] = self.base.to_dict()
         out["sweep_gammas"] = list(self.sweep_gammas)
+        out["one_component_gammas"] = list(self.one_component_gammas)
         return out
 
     # -- the runs ---------------------------------------------------------------------
@@ -224,6 +233,8 @@ PRESETS: dict[str, ReproducePlan] = {
         model_t_end=200.0,
         fig3={"bifurcation": {"n_A": 6, "locate_transition": False},
               "phase": {"n_R": 6, "n_A": 6, "t_end": 600.0, "window": 200.0}},
+        one_component_gammas=(0.5, 2.0),
+        one_component_duration=100.0,
         animation_frames=5,
         workers=1,
     ),
@@ -584,6 +595,23 @@ def reproduce(
         }
         save(fig, "fig3_model.png")
     timings["figure_3"] = time.perf_counter() - t0
+
+    if plan.one_component_gammas:
+        t0 = time.perf_counter()
+        from granular_clock.analysis.sweep import one_component_config, one_component_sweep
+        from granular_clock.plots.sweep import plot_one_component
+
+        demon = one_component_sweep(
+            plan.one_component_gammas, out_dir=out / "one_component",
+            base=one_component_config(duration=plan.one_component_duration, seed=plan.seed),
+            max_workers=plan.workers, progress=False,
+        )
+        demon.to_csv(out / "one_component.csv")
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.0), constrained_layout=True)
+        _, gamma_c = plot_one_component(demon, axes=axes)
+        save(fig, "one_component.png")
+        summary["one_component"] = {"table": "one_component.csv", "gamma_c": gamma_c}
+        timings["one_component"] = time.perf_counter() - t0
 
     if plan.animation:
         t0 = time.perf_counter()

@@ -24,7 +24,8 @@ def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_pat
     summary = reproduce(out, "tiny", progress=False, log_stream=None)
     plan = PRESETS["tiny"]
     for name in [*FIGURE_FILES, ANIMATION_FILE, SWEEP_CSV, SUMMARY_FILE, "fig2a_spectrum.csv",
-                 "fig2b_model.csv", "sweep/sweep.json"]:
+                 "fig2b_model.csv", "sweep/sweep.json", "one_component.png",
+                 "one_component.csv"]:
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 0, name
     assert summary["missing"] == {}
@@ -36,6 +37,7 @@ def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_pat
     assert len(on_disk["sweep_rows"]) == len(plan.sweep_gammas)
     assert on_disk["fig1"]["times"][0] == 0.0
     assert {r["status"] for r in on_disk["runs"]} == {"run"}
+    assert len(list((out / "one_component").glob("*.h5"))) == len(plan.one_component_gammas)
 
     # the command on the same folder runs nothing again
     assert main(["reproduce", "--preset", "tiny", "--out", str(out), "--quiet",
