@@ -140,8 +140,9 @@ class SimulationConfig:
         Wall-clock seconds between checkpoints of a run writing to a file.
     cell_size : float or None
         Side of the engine's base cells (a tuning knob: results do not depend on
-        it).  ``None`` picks ``max(d_min, d_max / 2)``, the fastest of the sizes
-        measured for the paper's mixture (``benchmarks/README.md``).
+        it).  ``None`` picks ``(d_min + d_max) / 2`` (the small--big contact
+        distance; ``d`` for one species), the fastest of the sizes measured for
+        the paper's mixture (``benchmarks/README.md``).
     """
 
     species: tuple[Species, ...] = field(default_factory=paper_species)
@@ -266,7 +267,7 @@ class SimulationConfig:
         if self.cell_size is not None:
             return float(self.cell_size)
         diameters = [s.diameter for s in self.species]
-        return max(min(diameters), max(diameters) / 2)
+        return (min(diameters) + max(diameters)) / 2
 
     def replace(self, **changes: Any) -> SimulationConfig:
         """A copy with some fields changed (validated again)."""

@@ -7,6 +7,14 @@ partition (``geometry_violations`` <= 1e-9: event times are exact to round-off,
 ~1e-13, so anything larger is a real penetration); a disc never changes side
 through the partition; and simulated time keeps advancing with a bounded number
 of collisions per unit time.
+
+Rates.  Over a run the mean stays near 4e3 collisions per unit time; without the
+TC model (``t_c = 0``) the cold run collapses and spends 2e6 collisions before
+t = 23 (tested below), so a mean bound of 2e4 separates the two.  Short bursts
+are bounded by the TC model itself: a big disc resting on the partition's tip
+under a stack of others collides elastically up to ~2/t_c per unit time (8.5e4
+collisions in 0.25 time units were seen, at t_c = 1e-5): the per-interval bound
+is 20 discs at 1/t_c.
 """
 
 from __future__ import annotations
@@ -20,17 +28,20 @@ from granular_clock.md.simulation import Simulation
 ROUND_OFF = 1e-9
 
 
+MEAN_RATE_BOUND = 2e4
+
+
 @pytest.mark.parametrize(
-    ("gamma", "alpha", "partition_height", "t_end", "max_rate"),
+    ("gamma", "alpha", "partition_height", "t_end"),
     [
         # the default box, half-height partition: nothing should cross at all
-        (0.05, 0.9, None, 150.0, 5e4),
+        (0.05, 0.9, None, 150.0),
         # a low partition over a collapsed layer: big discs ride up and cross
-        (0.01, 0.5, 15.0, 100.0, 5e4),
+        (0.01, 0.5, 15.0, 100.0),
     ],
 )
 def test_collapsing_gas_keeps_discs_apart_and_on_their_side(
-    gamma, alpha, partition_height, t_end, max_rate
+    gamma, alpha, partition_height, t_end
 ):
     config = SimulationConfig(
         gamma=gamma, alpha=alpha, partition_height=partition_height, seed=1, duration=t_end
@@ -38,9 +49,7 @@ def test_collapsing_gas_keeps_discs_apart_and_on_their_side(
     sim = Simulation(config)
     wall_h, half = config.wall_height, 0.5 * config.W
     interval = 0.25
-    # ~1e4 collisions per unit time are seen at gamma = 0.01, alpha = 0.5; an
-    # unchecked collapse makes the rate diverge and trips this budget
-    budget_per_chunk = int(max_rate * interval)
+    budget_per_chunk = int(20 / config.t_c * interval)
     prev = sim.snapshot()
     crossings = 0
     worst = -np.inf
@@ -70,6 +79,7 @@ def test_collapsing_gas_keeps_discs_apart_and_on_their_side(
             worst = max(worst, max(violations.values()))
             assert max(violations.values()) < ROUND_OFF, (target, violations)
         prev = snap
+    assert sim.collisions < MEAN_RATE_BOUND * t_end
     counts = sim.event_counts
     # the runs did provoke what they are meant to test
     assert counts["tc_elastic"] > 0  # the TC model was needed
@@ -77,3 +87,12 @@ def test_collapsing_gas_keeps_discs_apart_and_on_their_side(
     if partition_height is not None:
         assert crossings > 0 and counts["corner"] > 0
     assert worst > -0.1  # discs were in contact at the sampled instants
+
+
+def test_without_the_tc_model_the_cold_run_collapses():
+    # the check above can fail: with t_c = 0 the same run stalls in collapse
+    config = SimulationConfig(gamma=0.01, alpha=0.5, partition_height=15.0, seed=1,
+                              duration=100.0, t_c=0.0)
+    sim = Simulation(config)
+    stopped = sim.advance(40.0, max_collisions=int(MEAN_RATE_BOUND * 100.0))
+    assert stopped and sim.time < 40.0

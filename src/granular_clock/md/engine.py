@@ -17,6 +17,16 @@ CORNER (3) the partition's top point     -1
 CROSS (4)  leaves its base cell          a ``cells.CROSS_*`` direction
 =========  ============================  =====================================
 
+Resting contacts.  Under gravity a disc pressed onto the partition's tip (or onto
+an elastic floor) by its neighbours, or sliding over the tip, bounces ever faster
+(a Zeno sequence).  The TC model counts those contacts, so the neighbours'
+collisions that follow within ``t_c`` are elastic; as a backstop, a disc leaves
+the tip or the elastic floor with a normal speed of at least ``v_min = sqrt(2 g
+delta)`` (``delta = REST_GAP = 1e-9 sigma1``, set in
+:mod:`granular_clock.md.simulation`): it then clears a gap ``delta`` before
+gravity brings it back, which bounds the bounce rate, at a cost of at most
+``m g delta`` of energy per such contact.
+
 Counters (``counts``), in the order of :data:`EVENT_KINDS`: disc--disc
 collisions, floor, other walls (sides, ceiling), partition faces, corner, cell
 crossings, stale events, and disc--disc collisions made elastic by the TC model.
@@ -94,8 +104,8 @@ EVENT_KINDS = ("pair", "floor", "wall", "partition", "corner", "cell", "stale", 
 C_PAIR, C_FLOOR, C_WALL, C_PARTITION, C_CORNER, C_CELL, C_STALE, C_TC = range(8)
 
 # indices into the float parameter vector ``fp``
-P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL = range(9)
-N_FLOAT_PARAMS = 9
+P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10)
+N_FLOAT_PARAMS = 10
 
 
 @numba.njit(cache=True)
@@ -260,6 +270,7 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
     t_c = fp[P_TC]
     thermal = fp[P_THERMAL] > 0.0
     T_G = fp[P_TG]
+    v_min = fp[P_VMIN]
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
@@ -285,7 +296,7 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
             dist = math.sqrt(dx * dx + dy * dy)
             ex = dx / dist
             ey = dy / dist
-            # TC model: elastic if either disc collided less than t_c ago
+            # TC model: elastic if either disc had a contact less than t_c ago
             restitution = alpha
             if t - fd[i, T_LAST] < t_c or t - fd[j, T_LAST] < t_c:
                 restitution = 1.0
@@ -311,6 +322,11 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
         advance(fd, i, t, g)
         old_cx = -1
         old_cy = -1
+        if kind == WALL or kind == CORNER:
+            # the TC model counts every contact: a disc squeezed between the tip (or a
+            # wall) and its neighbours then collides elastically with them, instead of
+            # collapsing onto the fixed point in ever faster bounces
+            fd[i, T_LAST] = t
         if kind == WALL:
             code = idd[i, EV_PARTNER]
             if code == WALL_FLOOR:
@@ -318,7 +334,7 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
                 if thermal:
                     fd[i, VX], fd[i, VY] = thermal_floor_velocity(rng, T_G, fd[i, MASS])
                 else:
-                    fd[i, VY] = abs(fd[i, VY])
+                    fd[i, VY] = max(abs(fd[i, VY]), v_min)
             elif code == WALL_LEFT:
                 counts[C_WALL] += 1
                 fd[i, VX] = abs(fd[i, VX])
@@ -346,6 +362,12 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
             if vn < 0.0:
                 fd[i, VX] -= 2.0 * vn * nxv
                 fd[i, VY] -= 2.0 * vn * nyv
+                vn = -vn
+            if vn < v_min:
+                # a disc sliding over the tip, or resting on it under its neighbours,
+                # would bounce ever faster: leave with at least v_min (see module doc)
+                fd[i, VX] += (v_min - vn) * nxv
+                fd[i, VY] += (v_min - vn) * nyv
             idd[i, COUNTER] += 1
         elif kind == CROSS:
             counts[C_CELL] += 1

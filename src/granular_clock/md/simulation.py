@@ -27,6 +27,12 @@ from granular_clock.md.state import DYNAMIC_ARRAYS, empty_state
 
 EVENT_KINDS = engine.EVENT_KINDS
 
+#: Gap, in sigma1, that a disc leaving the partition's tip or an elastic floor
+#: always clears (its normal speed is at least ``sqrt(2 g REST_GAP)``): bounds the
+#: bounce rate of a disc resting on a fixed point under gravity.  See
+#: :mod:`granular_clock.md.engine`.
+REST_GAP = 1e-9
+
 
 class Simulation:
     """An event-driven run of inelastic hard discs in the partitioned box.
@@ -67,6 +73,7 @@ class Simulation:
         self.fp[engine.P_TC] = config.t_c
         self.fp[engine.P_C0] = levels["c0"]
         self.fp[engine.P_THERMAL] = 1.0 if config.floor == "thermal" else 0.0
+        self.fp[engine.P_VMIN] = (2.0 * config.g * REST_GAP) ** 0.5
         self.grid = pack_grid(levels)
         if state is None:
             self.state = self._initial_state()

@@ -225,4 +225,9 @@ def corner_event(x, y, vx, vy, r, px, py, g, tau_max):
         f_hi = _poly(c0, c1, c2, c3, c4, p_hi)
         if f_lo > 0.0 and f_hi <= 0.0:
             return _entry_root(c0, c1, c2, c3, c4, p_lo, p_hi)
+        if f_lo <= 0.0 and f_hi < f_lo:
+            # in contact by round-off and starting to approach (a disc resting on
+            # the tip that bounced off too slowly to clear the round-off gap):
+            # contact now, or gravity would carry it through the corner
+            return p_lo
     return INF
