@@ -68,33 +68,70 @@ def measure(n_discs: int, collisions: int) -> dict:
 
 
 def overhead(collisions: int) -> dict:
-    """CPU cost of sampling (default grid), checkpoints (default interval, and every
-    second) and a progress callback, against a bare run of the same trajectory."""
+    """Share of a default run spent outside the event loop: sampling, checkpoints and
+    progress.
+
+    An A/B timing of runs with and without them is too noisy on a shared VM
+    (+-15 % between identical runs), so each cost is timed on its own and charged
+    at the rate a default run incurs it: one sample per ``sample_interval`` of
+    simulated time, one checkpoint per ``checkpoint_interval`` wall seconds, one
+    progress call per chunk of the compiled loop.
+    """
     import tempfile
     from pathlib import Path
 
-    base = system(600, collisions)
-    simulate(base.replace(collisions=1000), handle_signals=False)  # warm-up
+    from granular_clock.io import write_run
+    from granular_clock.md.run import CHUNK_COLLISIONS, _Recorder
+    from granular_clock.md.simulation import Simulation
 
-    def cpu(config, **kwargs) -> float:
-        start = time.process_time()
-        simulate(config, handle_signals=False, **kwargs)
-        return time.process_time() - start
-
-    calls = []
+    config = system(600, collisions)
+    sim = Simulation(config)
+    sim.advance(1.0)
+    start = time.perf_counter()
+    sim.advance(1e12, max_collisions=collisions)
+    loop = time.perf_counter() - start
+    time_units_per_second = sim.time / loop
+    collisions_per_second = sim.collisions / loop
+    recorder = _Recorder(len(config.species))
+    start = time.perf_counter()
+    for _ in range(2000):
+        recorder.sample(sim)
+    per_sample = (time.perf_counter() - start) / 2000
     with tempfile.TemporaryDirectory() as folder:
-        out = Path(folder) / "bench.h5"
-        bare = cpu(base.replace(sample_interval=1e12))
-        default = cpu(base, out=out, progress=lambda t, c: calls.append(c))
-        frequent = cpu(base.replace(checkpoint_interval=1.0), out=out,
-                       progress=lambda t, c: calls.append(c))
+        start = time.perf_counter()
+        write_run(Path(folder) / "bench.h5", config=config, timeseries=recorder.timeseries(),
+                  final={**sim.final_arrays(), "t": sim.time}, checkpoint=sim.state_dict(),
+                  checkpoint_meta={"next_sample": 0, "next_snapshot": 0})
+        per_checkpoint = time.perf_counter() - start
+    sampling = per_sample * time_units_per_second / config.sample_interval
+    checkpoints = per_checkpoint / config.checkpoint_interval
+    progress = _seconds_per_progress_call(config) * collisions_per_second / CHUNK_COLLISIONS
     return {
-        "bare_cpu_seconds": bare,
-        "default_cpu_seconds": default,
-        "checkpoint_every_second_cpu_seconds": frequent,
-        "default_overhead_percent": 100 * (default - bare) / bare,
-        "checkpoint_every_second_overhead_percent": 100 * (frequent - bare) / bare,
+        "seconds_per_sample": per_sample,
+        "seconds_per_checkpoint_2000_samples": per_checkpoint,
+        "sampling_percent": 100 * sampling,
+        "checkpoint_percent": 100 * checkpoints,
+        "progress_percent": 100 * progress,
+        "seconds_per_progress_call": _seconds_per_progress_call(config),
+        "total_percent": 100 * (sampling + checkpoints + progress),
     }
+
+
+def _seconds_per_progress_call(config: SimulationConfig) -> float:
+    """Cost of one call of the CLI's progress bar (drawn to /dev/null)."""
+    import os
+    from unittest import mock
+
+    from granular_clock.md.commands import TerminalProgress
+
+    with open(os.devnull, "w") as sink, mock.patch("sys.stderr", sink):
+        bar = TerminalProgress(config.replace(duration=1e9, collisions=None))
+        start = time.perf_counter()
+        for k in range(1, 2001):
+            bar(float(k), 1000 * k)
+        per_call = (time.perf_counter() - start) / 2000
+        bar.close()
+    return per_call
 
 
 def startup_seconds() -> float:
@@ -136,10 +173,11 @@ def main() -> None:
         print(f"           events by kind: {kinds}")
     print(f"second CLI run start-up (tiny run, cached kernels): {startup:.2f} s")
     if costs is not None:
-        print(f"sampling every 5 time units + file with checkpoints every 60 s + progress: "
-              f"{costs['default_overhead_percent']:+.1f} % CPU over a bare run; with a "
-              f"checkpoint every second: "
-              f"{costs['checkpoint_every_second_overhead_percent']:+.1f} %")
+        print(f"outside the event loop at default settings: sampling "
+              f"{costs['sampling_percent']:.2f} %, checkpoints {costs['checkpoint_percent']:.2f} %,"
+              f" progress {costs['progress_percent']:.3f} % of the run "
+              f"({1e6 * costs['seconds_per_sample']:.1f} us a sample, "
+              f"{1e3 * costs['seconds_per_checkpoint_2000_samples']:.0f} ms a checkpoint)")
 
 
 if __name__ == "__main__":
