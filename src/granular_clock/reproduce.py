@@ -3,7 +3,7 @@
 :func:`reproduce` runs what each figure needs and writes the figures and their
 data into one folder::
 
-    reproduce("paper-quick", preset="quick")   # about 10-15 min on 2 cores
+    reproduce("paper-quick", preset="quick")   # about 6-7 min on 2 cores
     reproduce("paper-full", preset="full")     # the paper's scale: hours
 
 =====================  =========================================================

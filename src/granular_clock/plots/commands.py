@@ -36,12 +36,12 @@ def register(subparsers: Any) -> None:
         "reproduce",
         help="run everything the paper's figures need and write them (PNG + data)",
         description=(
-            "Reproduce Figs. 1, 2a, 2b and 3 of the paper: the runs, the gamma sweep and "
-            "the model, then every figure (PNG), its data (run files, sweep CSV, JSON "
-            "summary) and an animation, into --out. Resumable: complete run files in "
-            "the folder are reused, checkpointed ones resumed. --quick (default) takes "
-            "about 10 minutes on 2 cores; --full is the paper's scale (about 4 hours on "
-            "2 cores). "
+            "Reproduce Figs. 1, 2a, 2b and 3 of the paper and the one-component demon: "
+            "the runs, the gamma sweep and the model, then every figure (PNG), its data "
+            "(run files, sweep CSV, JSON summary) and an animation, into --out. "
+            "Resumable: complete run files in the folder are reused, checkpointed ones "
+            "resumed. --quick (default) takes about 7 minutes on 2 cores; --full is the "
+            "paper's scale (about 2 hours on 2 cores). "
             "See docs/figures.md."
         ),
     )
