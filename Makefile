@@ -22,6 +22,7 @@ $(STAMP): pyproject.toml
 run: $(STAMP)
 	mkdir -p runs
 	$(BIN)/granular-clock simulate --out runs/default.h5 --plot runs/default_n_left.png
+	$(BIN)/granular-clock analyze runs/default.h5
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
