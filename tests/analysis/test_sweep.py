@@ -48,7 +48,10 @@ def tiny_base() -> SimulationConfig:
 
 
 def physics(result: SweepResult):
-    return result.table.drop(columns=list(NOT_PHYSICS))
+    # missing values as None whatever the column's dtype: a column holds NaN or
+    # None for a missing amplitude depending on whether other rows have numbers
+    table = result.table.drop(columns=list(NOT_PHYSICS))
+    return table.astype(object).where(table.notna(), None)
 
 
 @pytest.fixture(scope="module")

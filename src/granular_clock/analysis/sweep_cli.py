@@ -45,24 +45,9 @@ def register(subparsers: Any) -> None:
     group.add_argument("--range", nargs=3, metavar=("START", "STOP", "NUM"),
                        help="NUM evenly spaced values from START to STOP (inclusive)")
     p.add_argument("--out", required=True, metavar="DIR", help="sweep folder")
-    p.add_argument("--config", metavar="TOML", help="base configuration file")
-    p.add_argument("--duration", type=float, help="simulated time of each run")
-    p.add_argument("--collisions", type=int, help="disc-disc collisions of each run")
-    p.add_argument("--seed", type=int, help="seed of the first point (the others: +1, +2...)")
-    p.add_argument("--gamma", type=float, help="energy input, when not swept (0.58)")
-    p.add_argument("--alpha", type=float, help="restitution coefficient (0.95)")
-    p.add_argument("--t-c", dest="t_c", type=float, help="TC-model time t_c (1e-5)")
-    p.add_argument("--W", "--width", dest="W", type=float, help="box width (200)")
-    p.add_argument("--H", "--height", dest="H", type=float, help="box height (185)")
-    p.add_argument("--size-ratio", type=float, help="diameter of the big discs (8)")
-    p.add_argument("--n-small", type=int, help="number of small discs (500)")
-    p.add_argument("--n-big", type=int, help="number of big discs (100)")
-    p.add_argument("--sample-interval", dest="sample_interval", type=float,
-                   help="interval of the sampling time grid (5)")
-    p.add_argument("--checkpoint-interval", dest="checkpoint_interval", type=float,
-                   help="wall-clock seconds between checkpoints of each run (60)")
-    p.add_argument("--initial", choices=["segregated", "random"], help="initial state")
-    p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
+    from granular_clock.md.commands import add_config_arguments
+
+    add_config_arguments(p, per_run=" of each run")
     p.add_argument("--t-min", type=float, default=None, metavar="T",
                    help="start of the stationary part of each run (default: automatic)")
     p.add_argument("--scheduler", metavar="ADDRESS",

@@ -39,11 +39,26 @@ def register(subparsers: argparse._SubParsersAction) -> None:
             "200 x 185 box. Parameters come from --config (TOML), then the flags."
         ),
     )
+    add_config_arguments(p)
+    p.add_argument("--snapshot-interval", dest="snapshot_interval", type=float,
+                   help="interval between full snapshots (none)")
+    p.add_argument("--out", metavar="FILE", default="run.h5", help="run file (run.h5)")
+    p.add_argument("--resume", nargs="?", const=True, default=False, metavar="FILE",
+                   help="continue the run saved in FILE (default: --out) from its checkpoint")
+    p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=simulate_command)
+
+
+def add_config_arguments(p: argparse.ArgumentParser, *, per_run: str = "") -> None:
+    """The flags that build a :class:`SimulationConfig` (read by
+    :func:`config_from_args`); ``per_run`` qualifies the run-length flags' help
+    (e.g. ``" of each run"``)."""
     p.add_argument("--config", metavar="TOML", help="configuration file (see README)")
     p.add_argument("--gamma", type=float, help="energy input T_G/(m g H) (default 0.58)")
     p.add_argument("--alpha", type=float, help="restitution coefficient in (0, 1] (0.95)")
-    p.add_argument("--duration", type=float, help="simulated time to run")
-    p.add_argument("--collisions", type=int, help="disc-disc collisions to run")
+    p.add_argument("--duration", type=float, help=f"simulated time to run{per_run}")
+    p.add_argument("--collisions", type=int, help=f"disc-disc collisions to run{per_run}")
     p.add_argument("--seed", type=int, help="random seed (0)")
     p.add_argument("--t-c", dest="t_c", type=float, help="TC-model time t_c (1e-5)")
     p.add_argument("--W", "--width", dest="W", type=float, help="box width (200)")
@@ -53,19 +68,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--n-big", type=int, help="number of big discs (100)")
     p.add_argument("--sample-interval", dest="sample_interval", type=float,
                    help="interval of the sampling time grid (5)")
-    p.add_argument("--snapshot-interval", dest="snapshot_interval", type=float,
-                   help="interval between full snapshots (none)")
     p.add_argument("--checkpoint-interval", dest="checkpoint_interval", type=float,
                    help="wall-clock seconds between checkpoints (60)")
     p.add_argument("--initial", choices=["segregated", "random"],
                    help="initial state (segregated: the paper's Fig. 1a)")
     p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
-    p.add_argument("--out", metavar="FILE", default="run.h5", help="run file (run.h5)")
-    p.add_argument("--resume", nargs="?", const=True, default=False, metavar="FILE",
-                   help="continue the run saved in FILE (default: --out) from its checkpoint")
-    p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(handler=simulate_command)
 
 
 def config_from_args(args: argparse.Namespace):
