@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 
 run: $(STAMP)
 	mkdir -p runs
-	$(BIN)/granular-clock simulate --out runs/default.h5 --plot runs/default_n_left.png
+	$(BIN)/granular-clock simulate --overwrite --out runs/default.h5 --plot runs/default_n_left.png
 	$(BIN)/granular-clock analyze runs/default.h5
 
 test: $(STAMP)

@@ -41,7 +41,7 @@ from typing import Any
 from granular_clock.errors import UserInputError
 
 #: Initial states understood by :func:`granular_clock.md.initial.initial_state`.
-INITIAL_STATES = ("segregated", "random")
+INITIAL_STATES = ("segregated", "random", "file")
 FLOORS = ("thermal", "elastic")
 
 
@@ -120,9 +120,14 @@ class SimulationConfig:
         TC-model duration (Luding & McNamara 1998): a disc--disc collision is
         elastic if either disc had a disc--disc collision less than ``t_c`` ago.
         In time units ``sqrt(sigma1/g)``; ``0`` switches the TC model off.
-    initial : {"segregated", "random"}
+    initial : {"segregated", "random", "file"}
         ``segregated``: the paper's Fig. 1a (species 0 in box L, the others in
-        box R); ``random``: uniform over the whole box.
+        box R); ``random``: uniform over the whole box; ``file``: the final
+        state (positions and velocities) of the run file ``initial_file``, e.g.
+        a run at another ``gamma``.
+    initial_file : str or None
+        Run file whose final state starts this run (with ``initial = "file"``).
+        It must hold the same discs (counts and diameters).
     initial_velocity_temperature : float or None
         Temperature of the initial Maxwellian velocities; ``None`` means ``T_G``.
     seed : int
@@ -155,6 +160,7 @@ class SimulationConfig:
     floor: str = "thermal"
     t_c: float = 1e-5
     initial: str = "segregated"
+    initial_file: str | None = None
     initial_velocity_temperature: float | None = None
     seed: int = 0
     duration: float | None = 20000.0
@@ -192,6 +198,12 @@ class SimulationConfig:
         if self.initial not in INITIAL_STATES:
             raise UserInputError(
                 f"initial must be one of {INITIAL_STATES}, got {self.initial!r}"
+            )
+        if self.initial == "file" and not self.initial_file:
+            raise UserInputError('initial = "file" needs initial_file, the run file to start from')
+        if self.initial_file is not None and self.initial != "file":
+            raise UserInputError(
+                f'initial_file is only used with initial = "file", got initial = {self.initial!r}'
             )
         if self.initial_velocity_temperature is not None:
             self._positive("initial_velocity_temperature")

@@ -165,3 +165,31 @@ def test_unknown_config_key_is_refused(tmp_path, capsys):
     assert main(["simulate", "--config", str(path), "--quiet",
                  "--out", str(tmp_path / "x.h5")]) == 2
     assert "unknown configuration keys: ['alpah']" in capsys.readouterr().err
+
+
+def test_a_run_can_start_from_the_final_state_of_another(tmp_path):
+    first = tmp_path / "first.h5"
+    done = simulate(small_config(duration=20.0), out=first)
+    follow = small_config(duration=10.0, gamma=0.8, initial="file", initial_file=str(first))
+    result = simulate(follow)
+    snapshots = result.snapshots
+    # the first snapshot (t = 0) is the first run's final state
+    for key in ("x", "y"):
+        np.testing.assert_array_equal(snapshots[key][0], done.final[key])
+    assert result.timeseries["t"][0] == 0.0 and result.final["t"] == 10.0
+    # other discs, or a box they do not fit, are refused
+    with pytest.raises(ValueError, match="other discs"):
+        simulate(follow.replace(species=(Species("small", 100, 1.0), Species("big", 24, 4.0))))
+    with pytest.raises(ValueError, match="do not fit this box"):
+        simulate(follow.replace(W=30.0))
+
+
+def test_an_existing_run_file_is_not_overwritten_without_asking(tmp_path, capsys):
+    out = tmp_path / "run.h5"
+    flags = ["simulate", *SMALL_FLAGS, "--duration", "2", "--out", str(out)]
+    assert main(flags) == 0
+    before = out.read_bytes()
+    assert main(flags) == 2
+    assert "exists; continue it with --resume" in capsys.readouterr().err
+    assert out.read_bytes() == before
+    assert main([*flags, "--overwrite"]) == 0

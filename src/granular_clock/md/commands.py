@@ -25,6 +25,7 @@ _FLAGS = {
     "snapshot_interval": float,
     "checkpoint_interval": float,
     "initial": str,
+    "initial_file": str,
     "floor": str,
 }
 
@@ -45,6 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", metavar="FILE", default="run.h5", help="run file (run.h5)")
     p.add_argument("--resume", nargs="?", const=True, default=False, metavar="FILE",
                    help="continue the run saved in FILE (default: --out) from its checkpoint")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing run file (otherwise refused)")
     p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=simulate_command)
@@ -72,6 +75,8 @@ def add_config_arguments(p: argparse.ArgumentParser, *, per_run: str = "") -> No
                    help="wall-clock seconds between checkpoints (60)")
     p.add_argument("--initial", choices=["segregated", "random"],
                    help="initial state (segregated: the paper's Fig. 1a)")
+    p.add_argument("--initial-state", dest="initial_file", metavar="RUN.h5",
+                   help="start from the final state of this run file")
     p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
 
 
@@ -85,6 +90,8 @@ def config_from_args(args: argparse.Namespace):
         value = getattr(args, key, None)
         if value is not None:
             changes[key] = value
+    if getattr(args, "initial_file", None) is not None:
+        changes["initial"] = "file"
     if args.collisions is not None and args.duration is None and not args.config:
         changes["duration"] = None  # --collisions alone: stop on collisions only
     species = list(base.species)
@@ -157,6 +164,11 @@ def simulate_command(args: argparse.Namespace) -> int:
         start_t, start_c = 0.0, 0
         if not out.parent.exists():
             raise UserInputError(f"output folder {str(out.parent)!r} does not exist")
+        if out.exists() and not args.overwrite:
+            raise UserInputError(
+                f"run file {str(out)!r} exists; continue it with --resume, replace it with "
+                "--overwrite, or choose another --out"
+            )
     show = not args.quiet and sys.stderr.isatty()
     progress = TerminalProgress(config, start_t, start_c) if show else None
     try:

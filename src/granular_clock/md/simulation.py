@@ -83,6 +83,8 @@ class Simulation:
     # -- construction ----------------------------------------------------------------
     def _initial_state(self) -> dict[str, np.ndarray]:
         cfg = self.config
+        if cfg.initial == "file":
+            return self._state_from_file(cfg.initial_file)
         rng = np.random.default_rng(cfg.seed)
         half = 0.5 * cfg.W
         if cfg.initial == "segregated":
@@ -100,6 +102,35 @@ class Simulation:
         self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
         self.state["rng"][:] = seed_state(cfg.seed, stream=1)
         self.set_discs(x, y, vx, vy)
+        return self.state
+
+    def _state_from_file(self, path: str) -> dict[str, np.ndarray]:
+        """Start from the final state of the run file ``path`` (time reset to 0)."""
+        from granular_clock.errors import UserInputError
+        from granular_clock.io import read_run
+
+        final = read_run(path).final
+        if final["x"].shape[0] != self.n or not (
+            np.array_equal(final["species"], self.species)
+            and np.array_equal(final["diameter"], self.diameter)
+        ):
+            raise UserInputError(
+                f"initial_file {path!r} holds other discs ({final['x'].shape[0]} discs) than "
+                f"this configuration ({self.n} discs of the given species)"
+            )
+        cfg = self.config
+        x, y, r = final["x"], final["y"], self.radius
+        tol = 1e-9
+        inside = (x >= r - tol) & (x <= cfg.W - r + tol) & (y >= r - tol) & (y <= cfg.H - r + tol)
+        clear = np.hypot(x - 0.5 * cfg.W, np.maximum(y - cfg.wall_height, 0.0)) >= r - tol
+        if not np.all(inside) or (cfg.wall_height > 0 and not np.all(clear)):
+            raise UserInputError(
+                f"the discs of initial_file {path!r} do not fit this box "
+                f"(W={cfg.W}, H={cfg.H}, partition height {cfg.wall_height})"
+            )
+        self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
+        self.state["rng"][:] = seed_state(cfg.seed, stream=1)
+        self.set_discs(x, y, final["vx"], final["vy"])
         return self.state
 
     def _spatially_ordered(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
