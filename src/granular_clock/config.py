@@ -118,7 +118,8 @@ class SimulationConfig:
         ``T_G``; ``elastic``: specular like the other walls (energy conserved).
     t_c : float
         TC-model duration (Luding & McNamara 1998): a disc--disc collision is
-        elastic if either disc had a disc--disc collision less than ``t_c`` ago.
+        elastic if either disc had a contact (disc, wall, floor or the
+        partition's tip) less than ``t_c`` ago.
         In time units ``sqrt(sigma1/g)``; ``0`` switches the TC model off.
     initial : {"segregated", "random", "file"}
         ``segregated``: the paper's Fig. 1a (species 0 in box L, the others in
