@@ -137,7 +137,7 @@ def _seconds_per_progress_call(config: SimulationConfig) -> float:
 def startup_seconds() -> float:
     """Wall time of a second, cached CLI run of a tiny simulation."""
     cmd = [sys.executable, "-m", "granular_clock.cli", "simulate", "--duration", "0.01",
-           "--quiet", "--out", "/tmp/_gc_startup.h5"]
+           "--quiet", "--overwrite", "--out", "/tmp/_gc_startup.h5"]
     subprocess.run(cmd, check=True, capture_output=True)  # first: may compile
     start = time.perf_counter()
     subprocess.run(cmd, check=True, capture_output=True)
