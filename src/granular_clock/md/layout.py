@@ -8,7 +8,7 @@ compiled function takes a handful of arguments rather than thirty:
 ``fdisc`` float64 ``[N, NF]``
     ``X, Y, VX, VY``: position and velocity at the disc's own time ``T_LOCAL``
     (flights are lazy); ``RADIUS``, ``MASS``; ``T_LAST``: time of its last
-    disc--disc collision (TC model); ``EV_T``: time of its pending event;
+    contact of any kind (TC model); ``EV_T``: time of its pending event;
     ``PAIR_T``: its earliest disc--disc contact from the last neighbour scan;
     ``WALL_T``: its earliest flat-wall contact.
 ``idisc`` int64 ``[N, NI]``

@@ -109,7 +109,8 @@ class Simulation:
         from granular_clock.errors import UserInputError
         from granular_clock.io import read_run
 
-        final = read_run(path).final
+        source = read_run(path)
+        final = source.final
         if final["x"].shape[0] != self.n or not (
             np.array_equal(final["species"], self.species)
             and np.array_equal(final["diameter"], self.diameter)
@@ -129,7 +130,10 @@ class Simulation:
                 f"(W={cfg.W}, H={cfg.H}, partition height {cfg.wall_height})"
             )
         self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
-        self.state["rng"][:] = seed_state(cfg.seed, stream=1)
+        # a stream of its own: a chain of runs through initial_file with one seed
+        # must not replay the floor noise of the run it starts from
+        collisions = int(source.timeseries["collisions"][-1]) if source.n_samples else 0
+        self.state["rng"][:] = seed_state(cfg.seed, stream=2 + collisions)
         self.set_discs(x, y, final["vx"], final["vy"])
         return self.state
 
