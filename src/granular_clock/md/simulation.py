@@ -21,7 +21,6 @@ from granular_clock.errors import FileFormatError
 from granular_clock.md import engine, layout
 from granular_clock.md.cells import build_levels, pack_grid
 from granular_clock.md.initial import maxwell_velocities, place_discs
-from granular_clock.md.queue import tree_size
 from granular_clock.md.rng import seed_state
 from granular_clock.md.state import DYNAMIC_ARRAYS, empty_state
 
@@ -99,9 +98,7 @@ class Simulation:
         x, y = self._spatially_ordered(x, y)
         t0 = cfg.initial_velocity_temperature or cfg.T_G
         vx, vy = maxwell_velocities(self.mass, t0, rng)
-        self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
-        self.state["rng"][:] = seed_state(cfg.seed, stream=1)
-        self.set_discs(x, y, vx, vy)
+        self.set_discs(x, y, vx, vy, rng=seed_state(cfg.seed, stream=1))
         return self.state
 
     def _state_from_file(self, path: str) -> dict[str, np.ndarray]:
@@ -129,12 +126,11 @@ class Simulation:
                 f"the discs of initial_file {path!r} do not fit this box "
                 f"(W={cfg.W}, H={cfg.H}, partition height {cfg.wall_height})"
             )
-        self.state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
         # a stream of its own: a chain of runs through initial_file with one seed
         # must not replay the floor noise of the run it starts from
         collisions = int(source.timeseries["collisions"][-1]) if source.n_samples else 0
-        self.state["rng"][:] = seed_state(cfg.seed, stream=2 + collisions)
-        self.set_discs(x, y, final["vx"], final["vy"])
+        self.set_discs(x, y, final["vx"], final["vy"],
+                       rng=seed_state(cfg.seed, stream=2 + collisions))
         return self.state
 
     def _spatially_ordered(self, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -158,17 +154,24 @@ class Simulation:
         return x[order], y[order]
 
     def set_discs(
-        self, x: np.ndarray, y: np.ndarray, vx: np.ndarray, vy: np.ndarray, t: float = 0.0
+        self,
+        x: np.ndarray,
+        y: np.ndarray,
+        vx: np.ndarray,
+        vy: np.ndarray,
+        t: float = 0.0,
+        *,
+        rng: np.ndarray | None = None,
     ) -> None:
         """Replace every disc's position and velocity (shape [N] each) at time ``t``.
 
         Cells, events and the queue are rebuilt; collision counters, TC clocks and
-        event counts start afresh; the random stream is kept.  The caller is
+        event counts start afresh; the random stream is kept unless ``rng`` (a
+        uint64[4] state of :mod:`granular_clock.md.rng`) is given.  The caller is
         responsible for a valid (non-overlapping, inside the box) configuration.
         """
-        rng = self.state["rng"].copy()
-        state = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
-        state["rng"][:] = rng
+        state = empty_state(self.n, int(self.levels["n_cells"]))
+        state["rng"][:] = self.state["rng"] if rng is None else rng
         fd = state["fdisc"]
         for col, value in ((layout.X, x), (layout.Y, y), (layout.VX, vx), (layout.VY, vy)):
             fd[:, col] = np.asarray(value, dtype=np.float64)
@@ -182,7 +185,7 @@ class Simulation:
         self.state = state
 
     def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        expected = empty_state(self.n, int(self.levels["n_cells"]), tree_size(self.n))
+        expected = empty_state(self.n, int(self.levels["n_cells"]))
         out = {}
         for name, dtype in DYNAMIC_ARRAYS.items():
             if name not in state:

@@ -18,6 +18,7 @@ import numpy as np
 
 from granular_clock.md.engine import EVENT_KINDS
 from granular_clock.md.layout import NF, NI, NXT, PRV, T_LAST
+from granular_clock.md.queue import new_tree
 
 DYNAMIC_ARRAYS: dict[str, type] = {
     "fdisc": np.float64,
@@ -31,16 +32,15 @@ DYNAMIC_ARRAYS: dict[str, type] = {
 }
 
 
-def empty_state(n: int, n_cells: int, tree_leaves: int) -> dict[str, np.ndarray]:
-    """Zeroed dynamic arrays for ``n`` discs (no links, no events, never collided)."""
+def empty_state(n: int, n_cells: int) -> dict[str, np.ndarray]:
+    """Zeroed dynamic arrays for ``n`` discs in ``n_cells`` level cells (no links,
+    no events, never collided)."""
     fdisc = np.zeros((n, NF), dtype=np.float64)
     fdisc[:, T_LAST] = -np.inf
     idisc = np.zeros((n, NI), dtype=np.int64)
     idisc[:, NXT] = -1
     idisc[:, PRV] = -1
-    tree = np.full(2 * tree_leaves, -1, dtype=np.int64)
-    tree[tree_leaves : tree_leaves + n] = np.arange(n)
-    tree_t = np.full(2 * tree_leaves, np.inf)
+    tree, tree_t = new_tree(n)
     return {
         "fdisc": fdisc,
         "idisc": idisc,
