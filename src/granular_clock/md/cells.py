@@ -101,7 +101,7 @@ def pack_grid(levels: dict) -> np.ndarray:
     return np.concatenate([np.asarray(p, dtype=np.int64) for p in parts])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def level_cell(cx, cy, s, grid):
     """Index in ``heads`` of the level-``s`` cell holding base cell ``(cx, cy)``."""
     n_species = grid[G_S]
@@ -111,7 +111,7 @@ def level_cell(cx, cy, s, grid):
     return off + (cy // m) * row + cx // m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def cell_insert(i, cell, heads, idd):
     """Put disc ``i`` at the head of the list of ``cell``."""
     first = heads[cell]
@@ -122,7 +122,7 @@ def cell_insert(i, cell, heads, idd):
     heads[cell] = i
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def cell_remove(i, cell, heads, idd):
     """Take disc ``i`` out of the list of ``cell``."""
     p = idd[i, PRV]
@@ -137,7 +137,7 @@ def cell_remove(i, cell, heads, idd):
     idd[i, PRV] = -1
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def crossing_event(x, y, vx, vy, cx, cy, c0, nx, ny, g):
     """Earliest time the centre leaves base cell ``(cx, cy)``; ``(tau, direction)``.
 

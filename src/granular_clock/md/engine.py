@@ -1,6 +1,6 @@
 """The compiled event loop.
 
-Plain ``@numba.njit(cache=True)`` functions over the packed state of
+Plain ``@numba.njit(cache=True, _nrt=False)`` functions over the packed state of
 :mod:`granular_clock.md.layout` (``fdisc``, ``idisc`` and a few small arrays).
 The loop knows nothing of files, configs or plots.
 
@@ -108,7 +108,7 @@ P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10
 N_FLOAT_PARAMS = 10
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
     """Find disc ``i``'s earliest event after time ``t`` (its flight must be at
     ``t``) and store it in its ``EV_*`` columns (the tree is not touched).
@@ -241,7 +241,7 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
     idd[i, EV_PCOUNT] = pcount
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def thermal_floor_velocity(rng, temperature, mass):
     """Velocity of a disc leaving a thermal wall at ``temperature``.
 
@@ -254,7 +254,7 @@ def thermal_floor_velocity(rng, temperature, mass):
     return vxn, vyn
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid):
     """Process events in time order until the next one lies beyond ``t_stop`` or
     ``counts[C_PAIR]`` reaches ``max_pairs``.
@@ -392,7 +392,7 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
         tree_update(tree, tree_t, i, fd[i, EV_T])
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def initialise(t, fd, idd, heads, tree, tree_t, fp, grid):
     """Sort discs into cells, predict every disc's first event, build the tree.
 
@@ -446,7 +446,7 @@ def observe(t, fd, idd, n_species, half, g, n_left, temperature, mean_height):
             )
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def positions_at(t, fd, g, out):
     """All discs' ``(x, y, vx, vy)`` at time ``t`` into ``out`` [N, 4]."""
     for i in range(fd.shape[0]):

@@ -12,7 +12,7 @@ import numba
 from granular_clock.md.layout import T_LOCAL, VX, VY, X, Y
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def advance(fd, i, t, g):
     """Bring disc ``i``'s stored flight forward to time ``t`` (in place)."""
     dt = t - fd[i, T_LOCAL]
@@ -23,7 +23,7 @@ def advance(fd, i, t, g):
         fd[i, T_LOCAL] = t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def position_at(fd, i, t, g):
     """Position and velocity ``(x, y, vx, vy)`` of disc ``i`` at time ``t``."""
     dt = t - fd[i, T_LOCAL]

@@ -14,7 +14,7 @@ import numba
 INF = math.inf
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def pair_contact_time(dx, dy, dvx, dvy, sigma):
     """Time until discs at separation ``(dx, dy)`` with relative velocity ``(dvx, dvy)``
     come within ``sigma`` (sum of radii); ``inf`` if never.
@@ -35,7 +35,7 @@ def pair_contact_time(dx, dy, dvx, dvy, sigma):
     return c / (-b + math.sqrt(disc))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def pair_impulse(vn, mi, mj, restitution):
     """Velocity changes along the normal for a collision with normal relative
     velocity ``vn < 0``: disc ``i`` loses ``ji * eps``, disc ``j`` gains ``jj * eps``.
@@ -47,7 +47,7 @@ def pair_impulse(vn, mi, mj, restitution):
     return impulse * mj, impulse * mi
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def collide_pair(vx, vy, mass, i, j, ex, ey, restitution):
     """Apply the smooth inelastic collision rule to discs ``i`` and ``j`` in place.
 

@@ -32,7 +32,7 @@ def new_tree(n: int) -> tuple[np.ndarray, np.ndarray]:
     return tree, np.full(2 * p, np.inf)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def tree_build(tree, tree_t, ev_t):
     """Fill the leaves' times from ``ev_t`` and every inner node from its children."""
     p = tree.shape[0] // 2
@@ -49,7 +49,7 @@ def tree_build(tree, tree_t, ev_t):
             tree_t[node] = tree_t[a + 1]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def tree_update(tree, tree_t, i, t_i):
     """Disc ``i``'s event time is now ``t_i``: restore the tree above its leaf.
 

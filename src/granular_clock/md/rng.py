@@ -31,12 +31,12 @@ def seed_state(seed: int, stream: int = 0) -> np.ndarray:
     return np.array(words, dtype=np.uint64)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _rotl(x, k):
     return (x << np.uint64(k)) | (x >> np.uint64(64 - k))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def next_uint64(state):
     """Advance ``state`` (uint64[4], in place) and return the next 64 random bits."""
     s0 = state[0]
@@ -58,14 +58,14 @@ def next_uint64(state):
     return result
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def uniform_open(state):
     """Uniform double on the open interval (0, 1), 53 random bits."""
     bits = next_uint64(state) >> np.uint64(11)
     return (float(bits) + 0.5) * (1.0 / 9007199254740992.0)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def standard_normal(state):
     """N(0, 1) by the Box--Muller transform (one value per call, the cosine branch)."""
     u1 = uniform_open(state)

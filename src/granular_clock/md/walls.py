@@ -24,7 +24,7 @@ PARTITION_LEFT_FACE = 4  # hit from the left (disc in box L)
 PARTITION_RIGHT_FACE = 5  # hit from the right (disc in box R)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def time_to_rise(h, vy, g):
     """Earliest ``tau`` with ``vy tau - g tau^2 / 2 = h`` for ``h >= 0``; ``inf`` if the
     apex stays below or the disc is not rising."""
@@ -36,7 +36,7 @@ def time_to_rise(h, vy, g):
     return 2.0 * h / (vy + math.sqrt(disc))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def time_to_fall(h, vy, g):
     """``tau >= 0`` with ``vy tau - g tau^2 / 2 = -h`` for ``h >= 0`` (the descending
     root), cancellation-safe; ``inf`` if never (``g = 0`` and ``vy >= 0``)."""
@@ -49,7 +49,7 @@ def time_to_fall(h, vy, g):
     return INF
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def flat_wall_event(x, y, vx, vy, r, W, H, wall_h, g):
     """Earliest contact with side walls, floor, ceiling and partition faces.
 
@@ -99,17 +99,17 @@ def flat_wall_event(x, y, vx, vy, r, W, H, wall_h, g):
     return best, code
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _poly(c0, c1, c2, c3, c4, t):
     return c0 + t * (c1 + t * (c2 + t * (c3 + t * c4)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _dpoly(c1, c2, c3, c4, t):
     return c1 + t * (2.0 * c2 + t * (3.0 * c3 + t * 4.0 * c4))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _bisect_dpoly(c1, c2, c3, c4, lo, hi):
     """Root of the cubic f' on [lo, hi] where it changes sign."""
     flo = _dpoly(c1, c2, c3, c4, lo)
@@ -126,7 +126,7 @@ def _bisect_dpoly(c1, c2, c3, c4, lo, hi):
     return 0.5 * (lo + hi)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def _entry_root(c0, c1, c2, c3, c4, lo, hi):
     """Largest ``tau`` in ``[lo, hi]`` with ``f > 0`` just before ``f`` reaches 0, for
     ``f(lo) > 0 >= f(hi)`` and ``f`` monotone on the interval: the last moment
@@ -142,7 +142,7 @@ def _entry_root(c0, c1, c2, c3, c4, lo, hi):
     return lo
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, _nrt=False)
 def corner_event(x, y, vx, vy, r, px, py, g, tau_max):
     """Earliest contact of a disc (centre ``(x, y)``, radius ``r``) with the point
     ``(px, py)`` before ``tau_max``; ``inf`` if none.
@@ -185,13 +185,15 @@ def corner_event(x, y, vx, vy, r, px, py, g, tau_max):
     if lo == 0.0 and c0 <= 0.0:
         if c1 < 0.0:
             return 0.0
-    # breakpoints: roots of f' inside (lo, hi), found between the roots of f''
-    pts = [lo]
+    # breakpoints: roots of f' inside (lo, hi), found between the roots of f''.
+    # Fixed-size and allocation-free: an absent split or root repeats the point
+    # before it, and the empty interval it makes is never a sign change.
     # f''/2 = c2 + 3 c3 t + 6 c4 t^2
     qa = 6.0 * c4
     qb = 3.0 * c3
     qc = c2
-    splits = [lo]
+    r1 = INF
+    r2 = INF
     if qa != 0.0:
         disc = qb * qb - 4.0 * qa * qc
         if disc > 0.0:
@@ -201,33 +203,45 @@ def corner_event(x, y, vx, vy, r, px, py, g, tau_max):
             r2 = qc / q if q != 0.0 else r1
             if r1 > r2:
                 r1, r2 = r2, r1
-            if lo < r1 < hi:
-                splits.append(r1)
-            if lo < r2 < hi:
-                splits.append(r2)
     elif qb != 0.0:
         r1 = -qc / qb
-        if lo < r1 < hi:
-            splits.append(r1)
-    splits.append(hi)
-    for k in range(len(splits) - 1):
-        s_lo = splits[k]
-        s_hi = splits[k + 1]
-        d_lo = _dpoly(c1, c2, c3, c4, s_lo)
-        d_hi = _dpoly(c1, c2, c3, c4, s_hi)
-        if (d_lo > 0.0 and d_hi < 0.0) or (d_lo < 0.0 and d_hi > 0.0):
-            pts.append(_bisect_dpoly(c1, c2, c3, c4, s_lo, s_hi))
-    pts.append(hi)
-    for k in range(len(pts) - 1):
-        p_lo = pts[k]
-        p_hi = pts[k + 1]
-        f_lo = _poly(c0, c1, c2, c3, c4, p_lo)
-        f_hi = _poly(c0, c1, c2, c3, c4, p_hi)
-        if f_lo > 0.0 and f_hi <= 0.0:
-            return _entry_root(c0, c1, c2, c3, c4, p_lo, p_hi)
-        if f_lo <= 0.0 and f_hi < f_lo:
-            # in contact by round-off and starting to approach (a disc resting on
-            # the tip that bounced off too slowly to clear the round-off gap):
-            # contact now, or gravity would carry it through the corner
-            return p_lo
+    s1 = r1 if lo < r1 < hi else lo
+    s2 = r2 if lo < r2 < hi else s1
+    q1 = _critical_point(c1, c2, c3, c4, lo, s1, lo)
+    q2 = _critical_point(c1, c2, c3, c4, s1, s2, q1)
+    q3 = _critical_point(c1, c2, c3, c4, s2, hi, q2)
+    tau = _contact_on(c0, c1, c2, c3, c4, lo, q1)
+    if tau == INF:
+        tau = _contact_on(c0, c1, c2, c3, c4, q1, q2)
+    if tau == INF:
+        tau = _contact_on(c0, c1, c2, c3, c4, q2, q3)
+    if tau == INF:
+        tau = _contact_on(c0, c1, c2, c3, c4, q3, hi)
+    return tau
+
+
+@numba.njit(cache=True, _nrt=False)
+def _critical_point(c1, c2, c3, c4, s_lo, s_hi, previous):
+    """The root of ``f'`` in ``[s_lo, s_hi]`` if ``f'`` changes sign there, else
+    ``previous`` (the last point found: an empty interval)."""
+    d_lo = _dpoly(c1, c2, c3, c4, s_lo)
+    d_hi = _dpoly(c1, c2, c3, c4, s_hi)
+    if (d_lo > 0.0 and d_hi < 0.0) or (d_lo < 0.0 and d_hi > 0.0):
+        return _bisect_dpoly(c1, c2, c3, c4, s_lo, s_hi)
+    return previous
+
+
+@numba.njit(cache=True, _nrt=False)
+def _contact_on(c0, c1, c2, c3, c4, p_lo, p_hi):
+    """Contact time on a piece ``[p_lo, p_hi]`` where ``f`` is monotone; ``inf`` if
+    none."""
+    f_lo = _poly(c0, c1, c2, c3, c4, p_lo)
+    f_hi = _poly(c0, c1, c2, c3, c4, p_hi)
+    if f_lo > 0.0 and f_hi <= 0.0:
+        return _entry_root(c0, c1, c2, c3, c4, p_lo, p_hi)
+    if f_lo <= 0.0 and f_hi < f_lo:
+        # in contact by round-off and starting to approach (a disc resting on
+        # the tip that bounced off too slowly to clear the round-off gap):
+        # contact now, or gravity would carry it through the corner
+        return p_lo
     return INF
