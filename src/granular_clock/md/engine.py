@@ -4,6 +4,13 @@ Plain ``@numba.njit(cache=True, _nrt=False)`` functions over the packed state of
 :mod:`granular_clock.md.layout` (``fdisc``, ``idisc`` and a few small arrays).
 The loop knows nothing of files, configs or plots.
 
+``_nrt=False``: the event loop's kernels (here and in ``cells``, ``flight``,
+``pair``, ``queue``, ``rng``, ``walls``) allocate nothing, so they are compiled
+without numba's reference-counting runtime, and a call no longer increments and
+decrements the count of every array it passes (atomic operations that took a
+quarter of the loop's time in a profile: ``benchmarks/README.md``).  A kernel
+that allocates (``observe``) keeps the runtime.
+
 Event kinds (``ev_kind``) and the partner field (``ev_partner``):
 
 =========  ============================  =====================================
