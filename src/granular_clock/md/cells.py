@@ -8,9 +8,9 @@ Each species ``s`` has its own *level*: a coarser grid whose cells are
 ``level_mult[s]`` base cells wide (about one diameter of ``s``), holding the discs
 of that species in doubly linked lists.  A disc of species ``s`` looks for
 partners of species ``u`` in the level-``u`` cells that cover the base cells within
-``reach_k[s, u] = ceil((r_s + r_u) / c0)`` of its own.  Small discs thus scan few
-big-disc cells and few small-disc cells, and a big disc scans the small-disc cells
-around it, so the cost stays bounded for size ratios of 8 and beyond.
+``reach_k[s, u]`` of its own (:func:`contact_reach` of ``r_s + r_u``).  Small
+discs thus scan few big-disc cells and few small-disc cells, and a big disc scans
+the small-disc cells around it, so the cost stays bounded for size ratios of 8 and beyond.
 """
 
 from __future__ import annotations
@@ -73,7 +73,7 @@ def build_levels(
     reach = np.zeros((S, S), dtype=np.int32)
     for s in range(S):
         for u in range(S):
-            reach[s, u] = int(math.ceil(0.5 * (diameters[s] + diameters[u]) / c0 - 1e-12))
+            reach[s, u] = contact_reach(0.5 * (diameters[s] + diameters[u]), c0)
     return {
         "c0": c0,
         "nx": nx,
@@ -85,6 +85,14 @@ def build_levels(
         "reach_k": reach,
         "n_cells": total,
     }
+
+
+def contact_reach(sigma: float, c0: float) -> int:
+    """Base cells between the cells of two discs that can touch (centre distance
+    ``<= sigma``): ``floor(sigma / c0) + 1``.  That is ``ceil(sigma / c0)`` except
+    for a ratio within round-off of an integer, where it keeps one cell of margin
+    (a disc's cell follows its crossing events, whose times carry round-off)."""
+    return int(math.floor(sigma / c0 + 1e-9)) + 1
 
 
 def pack_grid(levels: dict) -> np.ndarray:

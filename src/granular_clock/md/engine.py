@@ -115,7 +115,7 @@ P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10
 N_FLOAT_PARAMS = 10
 
 
-@numba.njit(cache=True, _nrt=False)
+@numba.njit(cache=True, _nrt=False, inline="always")
 def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
     """Find disc ``i``'s earliest event after time ``t`` (its flight must be at
     ``t``) and store it in its ``EV_*`` columns (the tree is not touched).
