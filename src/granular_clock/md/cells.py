@@ -116,6 +116,8 @@ def level_cell(cx, cy, s, grid):
     m = grid[G_HEADER + s]
     row = grid[G_HEADER + n_species + s]
     off = grid[G_HEADER + 3 * n_species + s]
+    if m == 1:
+        return off + cy * row + cx
     return off + (cy // m) * row + cx // m
 
 

@@ -183,10 +183,15 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
         m = grid[G_HEADER + u]
         row = grid[G_HEADER + n_species + u]
         off = grid[G_HEADER + 3 * n_species + u]
-        lx0 = max(cxi - k, 0) // m
-        lx1 = min(cxi + k, nx - 1) // m
-        ly0 = max(cyi - k, 0) // m
-        ly1 = min(cyi + k, ny - 1) // m
+        lx0 = max(cxi - k, 0)
+        lx1 = min(cxi + k, nx - 1)
+        ly0 = max(cyi - k, 0)
+        ly1 = min(cyi + k, ny - 1)
+        if m > 1:  # (an integer division costs tens of cycles: skip it at m = 1)
+            lx0 //= m
+            lx1 //= m
+            ly0 //= m
+            ly1 //= m
         # Only levels at base resolution are scanned incrementally: there "in reach"
         # is the same relation seen from either disc, so a disc that comes into
         # reach is always scanned by the one that moved.  A coarse level cell may
