@@ -163,14 +163,14 @@ def test_large_checkpoint_meta_fits(tmp_path, small_config, make_run_data):
     assert read_run(path).checkpoint_meta == kwargs["checkpoint_meta"]
 
 
-def test_writing_a_paper_sized_checkpoint_is_fast(tmp_path, make_run_data):
-    import time
-
+def test_a_paper_sized_run_file_round_trips(tmp_path, make_run_data):
+    # (its writing time is a benchmark figure, benchmarks/engine.py, not a test)
     config = SimulationConfig()
     kwargs = make_run_data(config, n_samples=100_000, n_frames=300)
-    start = time.perf_counter()
     write_run(tmp_path / "big.h5", **kwargs)
-    assert time.perf_counter() - start < 5.0
+    run = read_run(tmp_path / "big.h5")
+    assert run.n_samples == 100_000
+    np.testing.assert_array_equal(run.timeseries["t"], kwargs["timeseries"]["t"])
 
 
 @pytest.mark.parametrize(
