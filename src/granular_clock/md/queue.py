@@ -1,12 +1,19 @@
-"""The event queue: a tournament tree over discs, one pending event per disc.
+"""The event queue: a 4-ary tournament tree over discs, one pending event per disc.
 
-Leaf ``P + i`` holds disc ``i`` (``P`` the next power of two >= N); every inner
-node holds the disc with the earlier event of its two children, and ``tree_t``
-that event's time, so the root ``tree[1]`` is the next event.  Changing one
-disc's event costs at most ``log2(P)`` comparisons.  Events made stale by a
-partner's later collision are not removed: each event records the partner's
-collision counter, and a mismatch when the event comes up means "predict this
-disc again" (lazy invalidation).
+The tree has ``L`` leaves (``L`` the next power of four >= N) and is stored as
+a 1-based 4-ary heap: node ``k``'s children are ``4k - 2 .. 4k + 1`` (four
+adjacent entries, so a level of a climb reads one or two cache lines), its
+parent is ``(k + 2) >> 2``, and disc ``i``'s leaf is ``B + i`` with
+``B = (L + 2) / 3`` (entry 0 is unused).  Every inner node holds the disc with
+the earliest event of its children, the leftmost (lowest disc index) on equal
+times, and ``tree_t`` that event's time, so the root ``tree[1]`` is the next
+event.  The four children are compared as two pairs and then the two pair
+winners, exactly as a binary tree would, so the queue orders events as a
+binary tournament tree does, only in half the levels.  Changing one disc's
+event costs at most ``log4(L)`` levels.  Events made stale by a partner's later
+collision are not removed: each event records the partner's collision counter,
+and a mismatch when the event comes up means "predict this disc again" (lazy
+invalidation).
 """
 
 from __future__ import annotations
@@ -16,61 +23,73 @@ import numpy as np
 
 
 def tree_size(n: int) -> int:
-    """``P``, the number of leaves: the next power of two >= ``n``."""
+    """``L``, the number of leaves: the next power of four >= ``n``."""
     p = 1
     while p < n:
-        p *= 2
+        p *= 4
     return p
 
 
 def new_tree(n: int) -> tuple[np.ndarray, np.ndarray]:
-    """An empty queue for ``n`` discs: ``tree`` int64 ``[2P]`` (leaves ``0..n-1``,
-    padding -1) and ``tree_t`` float64 ``[2P]`` (all ``inf``)."""
+    """An empty queue for ``n`` discs: ``tree`` int64 ``[B + L]`` (leaves
+    ``B .. B + n - 1`` hold discs ``0..n-1``, everything else -1) and ``tree_t``
+    float64 ``[B + L]`` (all ``inf``), ``B = (L + 2) / 3``."""
     p = tree_size(n)
-    tree = np.full(2 * p, -1, dtype=np.int64)
-    tree[p : p + n] = np.arange(n, dtype=np.int64)
-    return tree, np.full(2 * p, np.inf)
+    base = (p + 2) // 3
+    tree = np.full(base + p, -1, dtype=np.int64)
+    tree[base : base + n] = np.arange(n, dtype=np.int64)
+    return tree, np.full(base + p, np.inf)
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _winner(tree, tree_t, node):
+    """The disc with the earliest time among ``node``'s four children (the
+    leftmost on equal times) and that time."""
+    c = 4 * node - 2
+    t0 = tree_t[c]
+    t1 = tree_t[c + 1]
+    t2 = tree_t[c + 2]
+    t3 = tree_t[c + 3]
+    # which child wins is unpredictable: pick it by arithmetic on the comparisons,
+    # which compiles without branches (written as selects, LLVM makes some of
+    # them jumps, and then a level costs two mispredictions more often than not)
+    l01 = t0 <= t1
+    l23 = t2 <= t3
+    a = c + (1 - np.int64(l01))
+    b = c + (3 - np.int64(l23))
+    ta = t0 if l01 else t1
+    tb = t2 if l23 else t3
+    lab = ta <= tb
+    return tree[b + np.int64(lab) * (a - b)], (ta if lab else tb)
 
 
 @numba.njit(cache=True, _nrt=False)
 def tree_build(tree, tree_t, ev_t):
     """Fill the leaves' times from ``ev_t`` and every inner node from its children."""
-    p = tree.shape[0] // 2
-    for k in range(p):
-        i = tree[p + k]
-        tree_t[p + k] = ev_t[i] if i >= 0 else np.inf
-    for node in range(p - 1, 0, -1):
-        a = 2 * node
-        if tree_t[a] <= tree_t[a + 1]:
-            tree[node] = tree[a]
-            tree_t[node] = tree_t[a]
-        else:
-            tree[node] = tree[a + 1]
-            tree_t[node] = tree_t[a + 1]
+    base = (tree.shape[0] + 2) // 4
+    for k in range(base, tree.shape[0]):
+        i = tree[k]
+        tree_t[k] = ev_t[i] if i >= 0 else np.inf
+    for node in range(base - 1, 0, -1):
+        w, wt = _winner(tree, tree_t, node)
+        tree[node] = w
+        tree_t[node] = wt
 
 
 @numba.njit(cache=True, _nrt=False)
 def tree_update(tree, tree_t, i, t_i):
     """Disc ``i``'s event time is now ``t_i``: restore the tree above its leaf.
 
-    Winners' times are kept in the tree itself, so a climb reads two adjacent
+    Winners' times are kept in the tree itself, so a climb reads four adjacent
     entries a level and never the discs' data.  The climb stops once a subtree's
     winner is another, unchanged disc: nothing above it changes.
     """
-    p = tree.shape[0] // 2
-    node = p + i
+    node = (tree.shape[0] + 2) // 4 + i
     tree_t[node] = t_i
-    node >>= 1
-    while node >= 1:
-        a = 2 * node
-        if tree_t[a] <= tree_t[a + 1]:
-            w = tree[a]
-            wt = tree_t[a]
-        else:
-            w = tree[a + 1]
-            wt = tree_t[a + 1]
+    while node > 1:
+        node = (node + 2) >> 2
+        w, wt = _winner(tree, tree_t, node)
         if w == tree[node] and w != i:
             return
         tree[node] = w
         tree_t[node] = wt
-        node >>= 1

@@ -5,7 +5,7 @@ Dynamic arrays (saved in checkpoints, bit for bit):
 - ``fdisc`` float64 ``[N, NF]`` and ``idisc`` int64 ``[N, NI]``: per-disc data,
   columns named in :mod:`granular_clock.md.layout`;
 - ``heads`` int64 ``[n_cells]``: first disc of each level cell;
-- ``tree`` int64 and ``tree_t`` float64 ``[2P]``: the event queue
+- ``tree`` int64 and ``tree_t`` float64 ``[B + L]``: the event queue
   (:mod:`granular_clock.md.queue`);
 - ``rng`` uint64 ``[4]``: the engine's random stream; ``counts`` int64 ``[8]``:
   event counters (:data:`granular_clock.md.engine.EVENT_KINDS`); ``clock``
