@@ -97,13 +97,16 @@ def _wait_for_checkpoint(path: Path, proc: subprocess.Popen, timeout: float = 12
 
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM])
 def test_killed_run_resumes_to_the_uninterrupted_trajectory(tmp_path, signum):
-    duration = "3000"
+    # The victim must be stopped before it reaches `duration`: it is signalled at
+    # its first checkpoint with a few samples (checkpoints every 0.05 s of wall
+    # time, about t = 100-800 on this small system), far below 6000.
+    duration = "6000"
     reference = tmp_path / "reference.h5"
     assert main(["simulate", *SMALL_FLAGS, "--duration", duration, "--out", str(reference)]) == 0
     victim = tmp_path / "victim.h5"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
-        _cli(*SMALL_FLAGS, "--duration", "1e9", "--checkpoint-interval", "0.3",
+        _cli(*SMALL_FLAGS, "--duration", "1e9", "--checkpoint-interval", "0.05",
              "--out", str(victim)),
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
