@@ -20,6 +20,7 @@ import math
 import numba
 import numpy as np
 
+from granular_clock.md.branchless import select
 from granular_clock.md.layout import G_HEADER, G_S, NXT, PRV
 
 INF = math.inf
@@ -153,33 +154,38 @@ def crossing_event(x, y, vx, vy, cx, cy, c0, nx, ny, g):
 
     Crossings out of the grid are never scheduled (a wall is always met first).
     """
-    best = INF
-    code = -1
-    if vx > 0.0 and cx < nx - 1:
-        best = max((cx + 1) * c0 - x, 0.0) / vx
-        code = CROSS_RIGHT
-    elif vx < 0.0 and cx > 0:
-        best = max(x - cx * c0, 0.0) / (-vx)
-        code = CROSS_LEFT
+    # The signs of the velocity are random in a gas, so the choices here are made
+    # without jumps: each candidate's operands are picked (selects, integer
+    # arithmetic on comparisons), then one division per axis.  The values are
+    # those of the plain if/else version bit for bit (the same operations on the
+    # same operands); a missing crossing is ``inf / 1``.
+    # horizontal: the right edge if moving right, else the left one
+    right = vx > 0.0
+    valid_x = (right & (cx < nx - 1)) | ((vx < 0.0) & (cx > 0))
+    edge = (cx + np.int64(right)) * c0
+    d = max(select(right, edge, x) - select(right, x, edge), 0.0)
+    best = select(valid_x, d, INF) / select(valid_x, abs(vx), 1.0)
     # vertical: rise to the top edge if the apex gets there, else fall to the bottom
-    tau = INF
-    up = False
-    if vy > 0.0 and cy < ny - 1:
-        h = max((cy + 1) * c0 - y, 0.0)
-        disc = vy * vy - 2.0 * g * h
-        if disc >= 0.0:
-            tau = 2.0 * h / (vy + math.sqrt(disc))
-            up = True
-    if not up and cy > 0:
-        h = max(y - cy * c0, 0.0)
-        if g > 0.0:
-            if vy >= 0.0:
-                tau = (vy + math.sqrt(vy * vy + 2.0 * g * h)) / g
-            else:
-                tau = 2.0 * h / (math.sqrt(vy * vy + 2.0 * g * h) - vy)
-        elif vy < 0.0:
-            tau = h / (-vy)
-    if tau < best:
-        best = tau
-        code = CROSS_UP if up else CROSS_DOWN
-    return best, code
+    h_up = max((cy + 1) * c0 - y, 0.0)
+    disc_up = vy * vy - 2.0 * g * h_up
+    up = (vy > 0.0) & (cy < ny - 1) & (disc_up >= 0.0)
+    h_dn = max(y - cy * c0, 0.0)
+    q_dn = vy * vy + 2.0 * g * h_dn
+    g_pos = g > 0.0
+    rising = vy >= 0.0  # (when falling with g > 0: through the apex first)
+    valid_y = up | ((cy > 0) & (g_pos | (vy < 0.0)))
+    # (the argument is >= 0, or nan, whenever the root is used)
+    root = math.sqrt(max(select(up, disc_up, q_dn), 0.0))
+    h = select(up, h_up, h_dn)
+    vy_root = vy + root
+    # up: 2h / (vy + root); g > 0: (vy + root) / g if rising, else 2h / (root - vy);
+    # else (falling): h / (-vy)
+    through_apex = (not up) & g_pos & rising
+    num = select(through_apex, vy_root, select(up | g_pos, 2.0 * h, h))
+    den = select(up, vy_root, select(g_pos, select(rising, g, root - vy), -vy))
+    tau = select(valid_y, num, INF) / select(valid_y, den, 1.0)
+    # codes: LEFT 0, RIGHT 1, DOWN 2, UP 3; -1 for none
+    code_x = np.int64(valid_x) * (np.int64(right) + 1) - 1
+    code_y = CROSS_DOWN + np.int64(up)
+    nearer = np.int64(tau < best)
+    return min(best, tau), code_x + nearer * (code_y - code_x)

@@ -10,6 +10,9 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
+
+from granular_clock.md.branchless import opaque
 
 INF = math.inf
 
@@ -23,16 +26,19 @@ def pair_contact_time(dx, dy, dvx, dvy, sigma):
     (``0``); one separating is left alone.
     """
     b = dx * dvx + dy * dvy
-    if b >= 0.0:
-        return INF
     c = dx * dx + dy * dy - sigma * sigma
-    if c <= 0.0:
-        return 0.0
     a = dvx * dvx + dvy * dvy
     disc = b * b - a * c
-    if disc <= 0.0:
-        return INF
-    return c / (-b + math.sqrt(disc))
+    # Whether the pair approaches (b < 0) is a coin toss in a gas: one jump on the
+    # combined test (rarely taken: approaching and either overlapping or meeting)
+    # replaces the three in turn, with the same outcome for every input
+    overlap = c <= 0.0
+    go = np.int64(not (b >= 0.0)) & (np.int64(overlap) | np.int64(not (disc <= 0.0)))
+    if opaque(go) != 0:
+        if overlap:
+            return 0.0
+        return c / (-b + math.sqrt(disc))
+    return INF
 
 
 @numba.njit(cache=True, _nrt=False)
