@@ -103,10 +103,17 @@ def clock_signal(
             0.5 - amplitudes[1] * np.sin(phi - 2 * np.pi * lag_cycles),
         ]
     )
-    if transient > 0:
-        decay = np.exp(-(t - t[0]) / transient)[:, None]
-        true = true + (np.array([1.0, 0.0]) - true[0]) * decay
-    return binomial_fractions(true, counts, rng)
+    return binomial_fractions(_from_fig1a(true, t, transient), counts, rng)
+
+
+def _from_fig1a(true: NDArray[np.float64], t: NDArray[np.float64],
+                transient: float) -> NDArray[np.float64]:
+    """``true`` (shape (n, 2)) relaxing from the Fig. 1a state ``(1, 0)`` at ``t[0]``
+    as ``exp(-(t - t[0]) / transient)``; unchanged if ``transient <= 0``."""
+    if transient <= 0:
+        return true
+    decay = np.exp(-(t - t[0]) / transient)[:, None]
+    return true + (np.array([1.0, 0.0]) - true[0]) * decay
 
 
 def homogeneous_signal(
@@ -122,10 +129,7 @@ def homogeneous_signal(
     rng = np.random.default_rng(seed)
     t = np.asarray(t, dtype=np.float64)
     true = np.full((t.size, 2), 0.5)
-    if transient > 0:
-        decay = np.exp(-(t - t[0]) / transient)[:, None]
-        true = true + (np.array([1.0, 0.0]) - 0.5) * decay
-    return binomial_fractions(true, counts, rng)
+    return binomial_fractions(_from_fig1a(true, t, transient), counts, rng)
 
 
 def asymmetric_signal(
@@ -141,10 +145,7 @@ def asymmetric_signal(
     rng = np.random.default_rng(seed)
     t = np.asarray(t, dtype=np.float64)
     true = np.broadcast_to(np.asarray(levels, dtype=np.float64), (t.size, 2)).copy()
-    if transient > 0:
-        decay = np.exp(-(t - t[0]) / transient)[:, None]
-        true = true + (np.array([1.0, 0.0]) - true[0]) * decay
-    return binomial_fractions(true, counts, rng)
+    return binomial_fractions(_from_fig1a(true, t, transient), counts, rng)
 
 
 def telegraph_signal(
