@@ -46,6 +46,7 @@ import math
 import numba
 import numpy as np
 
+from granular_clock.md.branchless import select
 from granular_clock.md.cells import (
     CROSS_DOWN,
     CROSS_LEFT,
@@ -116,6 +117,26 @@ N_FLOAT_PARAMS = 10
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
+def _scan_cell(j, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount):
+    """Disc ``i``'s earliest contact with the discs of the cell list starting at
+    ``j`` (``i`` itself skipped), merged with the best so far."""
+    while j >= 0:
+        if j != i:
+            dt = t - fd[j, T_LOCAL]
+            dx = xi - (fd[j, X] + fd[j, VX] * dt)
+            dy = yi - (fd[j, Y] + fd[j, VY] * dt - 0.5 * g * dt * dt)
+            dvx = vxi - fd[j, VX]
+            dvy = vyi - (fd[j, VY] - g * dt)
+            tau = pair_contact_time(dx, dy, dvx, dvy, ri + fd[j, RADIUS])
+            if tau < pbest:
+                pbest = tau
+                ppartner = j
+                ppcount = idd[j, COUNTER]
+        j = idd[j, NXT]
+    return pbest, ppartner, ppcount
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
 def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
     """Find disc ``i``'s earliest event after time ``t`` (its flight must be at
     ``t``) and store it in its ``EV_*`` columns (the tree is not touched).
@@ -178,6 +199,10 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
             ppartner = j
             ppcount = idd[i, PAIR_PCOUNT]
     s = idd[i, SPECIES]
+    # after a crossing: the direction moved, one of them 0 (for the strips below)
+    dcx = cxi - old_cx
+    dcy = cyi - old_cy
+    horizontal = dcx != 0
     for u in range(n_species):
         k = grid[G_HEADER + 4 * n_species + s * n_species + u]
         m = grid[G_HEADER + u]
@@ -187,58 +212,37 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
         lx1 = min(cxi + k, nx - 1)
         ly0 = max(cyi - k, 0)
         ly1 = min(cyi + k, ny - 1)
-        if m > 1:  # (an integer division costs tens of cycles: skip it at m = 1)
-            lx0 //= m
-            lx1 //= m
-            ly0 //= m
-            ly1 //= m
         # Only levels at base resolution are scanned incrementally: there "in reach"
         # is the same relation seen from either disc, so a disc that comes into
         # reach is always scanned by the one that moved.  A coarse level cell may
         # have been scanned before a disc entered it without that disc having
         # scanned us, so coarse levels are scanned whole.
-        partial = incremental and m == 1
-        ox0 = ox1 = oy0 = oy1 = 0
-        if partial:
-            ox0 = max(old_cx - k, 0)
-            ox1 = min(old_cx + k, nx - 1)
-            oy0 = max(old_cy - k, 0)
-            oy1 = min(old_cy + k, ny - 1)
-        for part in range(4 if partial else 1):
-            # the new block, or after a crossing its parts outside the old block:
-            # columns left/right of it (all rows), then rows below/above it
-            bx0 = lx0
-            bx1 = lx1
-            by0 = ly0
-            by1 = ly1
-            if partial:
-                if part == 0:
-                    bx1 = min(lx1, ox0 - 1)
-                elif part == 1:
-                    bx0 = max(lx0, ox1 + 1)
-                else:
-                    bx0 = max(lx0, ox0)
-                    bx1 = min(lx1, ox1)
-                    if part == 2:
-                        by1 = min(ly1, oy0 - 1)
-                    else:
-                        by0 = max(ly0, oy1 + 1)
-            for ly in range(by0, by1 + 1):
-                for lx in range(bx0, bx1 + 1):
-                    j = heads[off + ly * row + lx]
-                    while j >= 0:
-                        if j != i:
-                            dt = t - fd[j, T_LOCAL]
-                            dx = xi - (fd[j, X] + fd[j, VX] * dt)
-                            dy = yi - (fd[j, Y] + fd[j, VY] * dt - 0.5 * g * dt * dt)
-                            dvx = vxi - fd[j, VX]
-                            dvy = vyi - (fd[j, VY] - g * dt)
-                            tau = pair_contact_time(dx, dy, dvx, dvy, ri + fd[j, RADIUS])
-                            if tau < pbest:
-                                pbest = tau
-                                ppartner = j
-                                ppcount = idd[j, COUNTER]
-                        j = idd[j, NXT]
+        if incremental and m == 1:
+            # one step across a cell edge brings exactly one strip of cells into
+            # reach: the column (or row) k cells ahead, clipped to the grid; chosen
+            # without jumps (the direction is a coin toss)
+            lx = select(horizontal, cxi + dcx * k, lx0)
+            ly = select(horizontal, ly0, cyi + dcy * k)
+            inside = (lx >= 0) & (lx < nx) & (ly >= 0) & (ly < ny)
+            count = select(horizontal, ly1 - ly0, lx1 - lx0) + 1
+            stride = select(horizontal, row, np.int64(1))
+            c = off + ly * row + lx
+            for _ in range(select(inside, count, np.int64(0))):
+                pbest, ppartner, ppcount = _scan_cell(
+                    heads[c], i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner,
+                    ppcount)
+                c += stride
+            continue
+        if m > 1:  # (an integer division costs tens of cycles: skip it at m = 1)
+            lx0 //= m
+            lx1 //= m
+            ly0 //= m
+            ly1 //= m
+        for ly in range(ly0, ly1 + 1):
+            for lx in range(lx0, lx1 + 1):
+                pbest, ppartner, ppcount = _scan_cell(
+                    heads[off + ly * row + lx], i, t, xi, yi, vxi, vyi, ri, g, fd, idd,
+                    pbest, ppartner, ppcount)
     fd[i, PAIR_T] = t + pbest
     idd[i, PAIR_PARTNER] = ppartner
     idd[i, PAIR_PCOUNT] = ppcount
