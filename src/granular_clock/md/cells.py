@@ -124,12 +124,16 @@ def level_cell(cx, cy, s, grid):
 
 @numba.njit(cache=True, _nrt=False)
 def cell_insert(i, cell, heads, idd):
-    """Put disc ``i`` at the head of the list of ``cell``."""
+    """Put disc ``i`` at the head of the list of ``cell``.
+
+    Whether a cell is empty is a coin toss in a gas, so the list updates are
+    stores without jumps: a link that does not exist is written to disc ``i``'s own
+    row, which is then set (here and in :func:`cell_remove`).
+    """
     first = heads[cell]
+    idd[select(first >= 0, first, i), PRV] = i
     idd[i, NXT] = first
     idd[i, PRV] = -1
-    if first >= 0:
-        idd[first, PRV] = i
     heads[cell] = i
 
 
@@ -138,12 +142,9 @@ def cell_remove(i, cell, heads, idd):
     """Take disc ``i`` out of the list of ``cell``."""
     p = idd[i, PRV]
     n = idd[i, NXT]
-    if p >= 0:
-        idd[p, NXT] = n
-    else:
-        heads[cell] = n
-    if n >= 0:
-        idd[n, PRV] = p
+    idd[select(p >= 0, p, i), NXT] = n
+    heads[cell] = select(p >= 0, heads[cell], n)
+    idd[select(n >= 0, n, i), PRV] = p
     idd[i, NXT] = -1
     idd[i, PRV] = -1
 

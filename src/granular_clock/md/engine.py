@@ -391,15 +391,10 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
             old_cx = idd[i, CX]
             old_cy = idd[i, CY]
             old = level_cell(old_cx, old_cy, s, grid)
+            # (the direction is a coin toss: no jumps)
             direction = idd[i, EV_PARTNER]
-            if direction == CROSS_RIGHT:
-                idd[i, CX] += 1
-            elif direction == CROSS_LEFT:
-                idd[i, CX] -= 1
-            elif direction == CROSS_UP:
-                idd[i, CY] += 1
-            elif direction == CROSS_DOWN:
-                idd[i, CY] -= 1
+            idd[i, CX] += np.int64(direction == CROSS_RIGHT) - np.int64(direction == CROSS_LEFT)
+            idd[i, CY] += np.int64(direction == CROSS_UP) - np.int64(direction == CROSS_DOWN)
             new = level_cell(idd[i, CX], idd[i, CY], s, grid)
             if new != old:
                 cell_remove(i, old, heads, idd)
