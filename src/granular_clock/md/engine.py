@@ -46,7 +46,7 @@ import math
 import numba
 import numpy as np
 
-from granular_clock.md.branchless import select
+from granular_clock.md.branchless import opaque, select
 from granular_clock.md.cells import (
     CROSS_DOWN,
     CROSS_LEFT,
@@ -117,10 +117,31 @@ N_FLOAT_PARAMS = 10
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
-def _scan_cell(j, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount):
-    """Disc ``i``'s earliest contact with the discs of the cell list starting at
-    ``j`` (``i`` itself skipped), merged with the best so far."""
-    while j >= 0:
+def _gather(j, idd, scratch, n):
+    """Append the discs of the cell list starting at ``j`` to ``scratch[n:]``;
+    returns the new count.
+
+    Most cells of a gas hold no disc or one, and which is a coin toss: the first
+    member is taken without a jump, and the list walked only when there is more.
+    """
+    scratch[n] = j
+    n += np.int64(j >= 0)
+    nxt = idd[select(j >= 0, j, np.int64(0)), NXT]
+    if opaque(np.int64(j >= 0) & np.int64(nxt >= 0)) != 0:
+        j = nxt
+        while j >= 0:
+            scratch[n] = j
+            n += 1
+            j = idd[j, NXT]
+    return n
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _check(n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount):
+    """Disc ``i``'s earliest contact with the discs ``scratch[:n]`` (``i`` itself
+    skipped), merged with the best so far."""
+    for q in range(n):
+        j = scratch[q]
         if j != i:
             dt = t - fd[j, T_LOCAL]
             dx = xi - (fd[j, X] + fd[j, VX] * dt)
@@ -132,12 +153,11 @@ def _scan_cell(j, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcou
                 pbest = tau
                 ppartner = j
                 ppcount = idd[j, COUNTER]
-        j = idd[j, NXT]
     return pbest, ppartner, ppcount
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
-def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
+def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
     """Find disc ``i``'s earliest event after time ``t`` (its flight must be at
     ``t``) and store it in its ``EV_*`` columns (the tree is not touched).
 
@@ -227,22 +247,24 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid):
             count = select(horizontal, ly1 - ly0, lx1 - lx0) + 1
             stride = select(horizontal, row, np.int64(1))
             c = off + ly * row + lx
+            n = 0
             for _ in range(select(inside, count, np.int64(0))):
-                pbest, ppartner, ppcount = _scan_cell(
-                    heads[c], i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner,
-                    ppcount)
+                n = _gather(heads[c], idd, scratch, n)
                 c += stride
+            pbest, ppartner, ppcount = _check(
+                n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount)
             continue
         if m > 1:  # (an integer division costs tens of cycles: skip it at m = 1)
             lx0 //= m
             lx1 //= m
             ly0 //= m
             ly1 //= m
+        n = 0
         for ly in range(ly0, ly1 + 1):
             for lx in range(lx0, lx1 + 1):
-                pbest, ppartner, ppcount = _scan_cell(
-                    heads[off + ly * row + lx], i, t, xi, yi, vxi, vyi, ri, g, fd, idd,
-                    pbest, ppartner, ppcount)
+                n = _gather(heads[off + ly * row + lx], idd, scratch, n)
+        pbest, ppartner, ppcount = _check(
+            n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount)
     fd[i, PAIR_T] = t + pbest
     idd[i, PAIR_PARTNER] = ppartner
     idd[i, PAIR_PCOUNT] = ppcount
@@ -271,7 +293,9 @@ def thermal_floor_velocity(rng, temperature, mass):
 
 
 @numba.njit(cache=True, _nrt=False)
-def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid):
+def run_events(
+    t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid, scratch
+):
     """Process events in time order until the next one lies beyond ``t_stop`` or
     ``counts[C_PAIR]`` reaches ``max_pairs``.
 
@@ -302,7 +326,7 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
             if idd[j, COUNTER] != idd[i, EV_PCOUNT]:
                 counts[C_STALE] += 1
                 advance(fd, i, t, g)
-                predict(i, t, -1, -1, fd, idd, heads, fp, grid)
+                predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
                 tree_update(tree, tree_t, i, fd[i, EV_T])
                 continue
             advance(fd, i, t, g)
@@ -330,9 +354,9 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
             idd[i, COUNTER] += 1
             idd[j, COUNTER] += 1
             counts[C_PAIR] += 1
-            predict(i, t, -1, -1, fd, idd, heads, fp, grid)
+            predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
             tree_update(tree, tree_t, i, fd[i, EV_T])
-            predict(j, t, -1, -1, fd, idd, heads, fp, grid)
+            predict(j, t, -1, -1, fd, idd, heads, fp, grid, scratch)
             tree_update(tree, tree_t, j, fd[j, EV_T])
             continue
         advance(fd, i, t, g)
@@ -399,12 +423,12 @@ def run_events(t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clo
             if new != old:
                 cell_remove(i, old, heads, idd)
                 cell_insert(i, new, heads, idd)
-        predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid)
+        predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch)
         tree_update(tree, tree_t, i, fd[i, EV_T])
 
 
 @numba.njit(cache=True, _nrt=False)
-def initialise(t, fd, idd, heads, tree, tree_t, fp, grid):
+def initialise(t, fd, idd, heads, tree, tree_t, fp, grid, scratch):
     """Sort discs into cells, predict every disc's first event, build the tree.
 
     All discs must be synchronised at time ``t`` (``T_LOCAL == t``).
@@ -420,7 +444,7 @@ def initialise(t, fd, idd, heads, tree, tree_t, fp, grid):
         idd[i, CY] = cy
         cell_insert(i, level_cell(cx, cy, idd[i, SPECIES], grid), heads, idd)
     for i in range(fd.shape[0]):
-        predict(i, t, -1, -1, fd, idd, heads, fp, grid)
+        predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
     tree_build(tree, tree_t, fd[:, EV_T])
 
 

@@ -74,6 +74,8 @@ class Simulation:
         self.fp[engine.P_THERMAL] = 1.0 if config.floor == "thermal" else 0.0
         self.fp[engine.P_VMIN] = (2.0 * config.g * REST_GAP) ** 0.5
         self.grid = pack_grid(levels)
+        # work space of the neighbour scans (the discs of the cells in reach)
+        self._scratch = np.empty(self.n + 1, dtype=np.int64)
         if state is None:
             self.state = self._initial_state()
         else:
@@ -181,7 +183,7 @@ class Simulation:
         state["idisc"][:, layout.SPECIES] = self.species
         state["clock"][0] = t
         engine.initialise(float(t), fd, state["idisc"], state["heads"], state["tree"],
-                          state["tree_t"], self.fp, self.grid)
+                          state["tree_t"], self.fp, self.grid, self._scratch)
         self.state = state
 
     def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -239,7 +241,7 @@ class Simulation:
         s = self.state
         status = engine.run_events(
             float(t_stop), limit, s["fdisc"], s["idisc"], s["heads"], s["tree"], s["tree_t"],
-            s["rng"], s["counts"], s["clock"], self.fp, self.grid,
+            s["rng"], s["counts"], s["clock"], self.fp, self.grid, self._scratch,
         )
         return status == 1
 
