@@ -22,7 +22,13 @@ from granular_clock.md import engine, layout
 from granular_clock.md.cells import build_levels, pack_grid
 from granular_clock.md.initial import maxwell_velocities, place_discs
 from granular_clock.md.rng import seed_state
-from granular_clock.md.state import DYNAMIC_ARRAYS, empty_state
+from granular_clock.md.state import (
+    DYNAMIC_ARRAYS,
+    empty_state,
+    running_state,
+    saved_shapes,
+    saved_state,
+)
 
 EVENT_KINDS = engine.EVENT_KINDS
 
@@ -187,19 +193,18 @@ class Simulation:
         self.state = state
 
     def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        expected = empty_state(self.n, int(self.levels["n_cells"]))
-        out = {}
+        expected = saved_shapes(self.n, int(self.levels["n_cells"]))
         for name, dtype in DYNAMIC_ARRAYS.items():
             if name not in state:
                 raise FileFormatError(f"saved state lacks the array {name!r}")
             arr = np.asarray(state[name])
-            if arr.dtype != np.dtype(dtype) or arr.shape != expected[name].shape:
+            if arr.dtype != np.dtype(dtype) or arr.shape != expected[name]:
                 raise FileFormatError(
                     f"saved state array {name!r} has dtype {arr.dtype} and shape {arr.shape}, "
-                    f"expected {np.dtype(dtype)} and {expected[name].shape}: it belongs to "
+                    f"expected {np.dtype(dtype)} and {expected[name]}: it belongs to "
                     "another system or another engine version"
                 )
-            out[name] = np.array(arr, copy=True)
+        out = running_state({name: np.asarray(state[name]) for name in DYNAMIC_ARRAYS})
         if not np.array_equal(out["fdisc"][:, layout.RADIUS], self.radius) or not np.array_equal(
             out["idisc"][:, layout.SPECIES], self.species
         ):
@@ -210,9 +215,9 @@ class Simulation:
         """View of one per-disc column of the state (``"x"``, ``"counter"``, ...;
         names in :mod:`granular_clock.md.layout`), shape [N]."""
         if name in layout.FDISC_NAMES:
-            return self.state["fdisc"][:, layout.FDISC_NAMES.index(name)]
+            return self.state["fdisc"][:, layout.FDISC_COLUMNS[layout.FDISC_NAMES.index(name)]]
         if name in layout.IDISC_NAMES:
-            return self.state["idisc"][:, layout.IDISC_NAMES.index(name)]
+            return self.state["idisc"][:, layout.IDISC_COLUMNS[layout.IDISC_NAMES.index(name)]]
         raise KeyError(f"no per-disc column {name!r}")
 
     # -- running -----------------------------------------------------------------------
@@ -296,8 +301,9 @@ class Simulation:
         return {"overlap": overlap, "outside": outside, "partition": partition}
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        """Copies of the dynamic arrays (a checkpoint)."""
-        return {k: v.copy() for k, v in self.state.items()}
+        """Copies of the dynamic arrays, in their saved form (a checkpoint: see
+        :mod:`granular_clock.md.state`)."""
+        return saved_state(self.state)
 
 
 def _max_overlap(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:

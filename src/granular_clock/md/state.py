@@ -1,15 +1,22 @@
-"""Engine state: the arrays it is made of, how they are allocated and checked.
+"""Engine state: the arrays it is made of, how they are allocated, saved and
+checked.
 
 Dynamic arrays (saved in checkpoints, bit for bit):
 
 - ``fdisc`` float64 ``[N, NF]`` and ``idisc`` int64 ``[N, NI]``: per-disc data,
-  columns named in :mod:`granular_clock.md.layout`;
+  columns named in :mod:`granular_clock.md.layout` (``FDISC_NAMES``,
+  ``IDISC_NAMES``);
 - ``heads`` int64 ``[n_cells]``: first disc of each level cell;
 - ``tree`` int64 and ``tree_t`` float64 ``[B + L]``: the event queue
   (:mod:`granular_clock.md.queue`);
 - ``rng`` uint64 ``[4]``: the engine's random stream; ``counts`` int64 ``[8]``:
   event counters (:data:`granular_clock.md.engine.EVENT_KINDS`); ``clock``
   float64 ``[1]``: current time.
+
+In memory the per-disc data are packed instead (:mod:`granular_clock.md.layout`):
+the running state's ``fdisc`` and ``idisc`` are float and integer views
+``[N, ROW]`` of one cache-aligned buffer.  :func:`saved_state` and
+:func:`running_state` convert between the two forms.
 """
 
 from __future__ import annotations
@@ -17,7 +24,17 @@ from __future__ import annotations
 import numpy as np
 
 from granular_clock.md.engine import EVENT_KINDS
-from granular_clock.md.layout import NF, NI, NXT, PRV, T_LAST
+from granular_clock.md.layout import (
+    FDISC_COLUMNS,
+    IDISC_COLUMNS,
+    NF,
+    NI,
+    NXT,
+    PRV,
+    ROW,
+    ROW_ALIGN,
+    T_LAST,
+)
 from granular_clock.md.queue import new_tree
 
 DYNAMIC_ARRAYS: dict[str, type] = {
@@ -32,22 +49,80 @@ DYNAMIC_ARRAYS: dict[str, type] = {
 }
 
 
+HUGE_PAGE = 2 << 20
+
+
+def aligned_array(shape, dtype, fill=0) -> np.ndarray:
+    """A filled array whose data start on a cache line (64 bytes).
+
+    Arrays of at least 2 MiB start on a 2 MiB boundary instead, in an allocation
+    that numpy asks the kernel to back with transparent huge pages (it does so for
+    allocations of at least 4 MiB): random access to a large state then misses the
+    TLB less (about +4 % at 60,000 discs, benchmarks/README.md).
+    """
+    dtype = np.dtype(dtype)
+    nbytes = int(np.prod(shape)) * dtype.itemsize
+    align = HUGE_PAGE if nbytes >= HUGE_PAGE else ROW_ALIGN
+    raw = np.empty(max(nbytes + align, 2 * HUGE_PAGE + 1 if align == HUGE_PAGE else 0),
+                   dtype=np.uint8)
+    skip = -raw.ctypes.data % align
+    out = raw[skip : skip + nbytes].view(dtype).reshape(shape)
+    out[...] = fill
+    return out
+
+
+def packed_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Zeroed per-disc rows for ``n`` discs: the views ``(fdisc, idisc)``, float64
+    and int64 ``[n, ROW]``, of one buffer whose rows start on cache lines."""
+    idisc = aligned_array((n, ROW), np.int64)
+    return idisc.view(np.float64), idisc
+
+
 def empty_state(n: int, n_cells: int) -> dict[str, np.ndarray]:
-    """Zeroed dynamic arrays for ``n`` discs in ``n_cells`` level cells (no links,
+    """Zeroed running state for ``n`` discs in ``n_cells`` level cells (no links,
     no events, never collided)."""
-    fdisc = np.zeros((n, NF), dtype=np.float64)
+    fdisc, idisc = packed_rows(n)
     fdisc[:, T_LAST] = -np.inf
-    idisc = np.zeros((n, NI), dtype=np.int64)
     idisc[:, NXT] = -1
     idisc[:, PRV] = -1
-    tree, tree_t = new_tree(n)
+    tree, tree_t = (aligned_array(a.shape, a.dtype, a) for a in new_tree(n))
     return {
         "fdisc": fdisc,
         "idisc": idisc,
-        "heads": np.full(n_cells, -1, dtype=np.int64),
+        "heads": aligned_array(n_cells, np.int64, -1),
         "tree": tree,
         "tree_t": tree_t,
         "rng": np.zeros(4, dtype=np.uint64),
         "counts": np.zeros(len(EVENT_KINDS), dtype=np.int64),
         "clock": np.zeros(1, dtype=np.float64),
     }
+
+
+def saved_shapes(n: int, n_cells: int) -> dict[str, tuple[int, ...]]:
+    """Shape of each array of a saved state."""
+    shapes = {k: v.shape for k, v in empty_state(n, n_cells).items()}
+    shapes["fdisc"] = (n, NF)
+    shapes["idisc"] = (n, NI)
+    return shapes
+
+
+def saved_state(running: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Copies of the running state's arrays in their saved form."""
+    out = {k: v.copy() for k, v in running.items() if k not in ("fdisc", "idisc")}
+    out["fdisc"] = running["fdisc"][:, list(FDISC_COLUMNS)]
+    out["idisc"] = running["idisc"][:, list(IDISC_COLUMNS)]
+    return {k: out[k] for k in DYNAMIC_ARRAYS}
+
+
+def running_state(saved: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """A running state (fresh arrays) holding the saved state ``saved``, whose
+    arrays must have the dtypes of :data:`DYNAMIC_ARRAYS` and the shapes of
+    :func:`saved_shapes`."""
+    n = saved["fdisc"].shape[0]
+    fdisc, idisc = packed_rows(n)
+    fdisc[:, list(FDISC_COLUMNS)] = saved["fdisc"]
+    idisc[:, list(IDISC_COLUMNS)] = saved["idisc"]
+    out = {k: aligned_array(saved[k].shape, saved[k].dtype, saved[k]) for k in DYNAMIC_ARRAYS}
+    out["fdisc"] = fdisc
+    out["idisc"] = idisc
+    return out
