@@ -96,6 +96,8 @@ def main() -> None:
     parser.add_argument("--discs", type=int, default=600, help="600, 6000 or 60000 (600)")
     parser.add_argument("--warm", type=float, default=2e6, help="collisions before sampling")
     parser.add_argument("--seconds", type=float, default=8.0, help="sampling time (8)")
+    parser.add_argument("--listing", metavar="PATH",
+                        help="write the whole annotated disassembly of the loop to PATH")
     parser.add_argument("--annotate", type=float, default=0.0, metavar="PERCENT",
                         help="also list every instruction with at least PERCENT of samples")
     args = parser.parse_args()
@@ -146,24 +148,29 @@ def main() -> None:
               f"{rate} collisions per CPU second while sampled (perf running)")
         for symbol, count in per_function.most_common():
             print(f"  {100 * count / total:6.2f} %  {short_name(symbol)}")
-        if args.annotate > 0:
+        full = []
+        if args.annotate > 0 or args.listing:
             for address, _size, symbol in functions:
                 listing = subprocess.run(
                     ["objdump", "-D", "-b", "binary", "-m", "i386:x86-64", "-M", "intel",
                      "--no-show-raw-insn", f"--adjust-vma={address:#x}",
                      str(folder / f"{address:x}.bin")], capture_output=True, text=True).stdout
                 rows = []
+                full.append(f"\n{short_name(symbol)}:")
                 for line in listing.splitlines():
                     match = re.match(r"\s*([0-9a-f]+):\s*(.*)", line)
                     if match:
                         ip = int(match.group(1), 16)
                         share = 100 * per_ip.get(ip, 0) / total
-                        if share >= args.annotate:
+                        full.append(f"{share:6.2f} %  +{ip - address:5x}  {match.group(2)}")
+                        if args.annotate > 0 and share >= args.annotate:
                             rows.append(f"    {share:5.2f} %  +{ip - address:5x}  "
                                         f"{match.group(2)[:80]}")
                 if rows:
                     print(f"\n  {short_name(symbol)}:")
                     print("\n".join(rows))
+        if args.listing:
+            Path(args.listing).write_text("\n".join(full) + "\n")
 
 
 if __name__ == "__main__":

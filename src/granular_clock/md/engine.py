@@ -87,7 +87,8 @@ from granular_clock.md.layout import (
     Y,
 )
 from granular_clock.md.pair import pair_contact_time, pair_impulse
-from granular_clock.md.queue import tree_build, tree_update
+from granular_clock.md.prefetch import prefetch
+from granular_clock.md.queue import tree_build, tree_runner_up, tree_update
 from granular_clock.md.rng import standard_normal, uniform_open
 from granular_clock.md.walls import (
     PARTITION_LEFT_FACE,
@@ -110,6 +111,12 @@ CROSS = 4
 
 EVENT_KINDS = ("pair", "floor", "wall", "partition", "corner", "cell", "stale", "tc_elastic")
 C_PAIR, C_FLOOR, C_WALL, C_PARTITION, C_CORNER, C_CELL, C_STALE, C_TC = range(8)
+
+#: From this many discs on (a state of 3 MB, more than a core's L2 cache), the loop
+#: prefetches the next event's disc (about +15 %
+#: at 60,000 discs, whose state is far larger than the cache; about -3 % at 600,
+#: whose state fits in it): see ``benchmarks/README.md``.
+PREFETCH_DISCS = 16384
 
 # indices into the float parameter vector ``fp``
 P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10)
@@ -311,6 +318,7 @@ def run_events(
     thermal = fp[P_THERMAL] > 0.0
     T_G = fp[P_TG]
     v_min = fp[P_VMIN]
+    far = fd.shape[0] >= PREFETCH_DISCS
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
@@ -320,6 +328,13 @@ def run_events(
             clock[0] = t_stop
             return 0
         clock[0] = t
+        if far:
+            # the next event is almost always the runner-up's: start loading its row
+            # now (a large state does not fit in cache, and the next disc is anywhere)
+            r = tree_runner_up(tree, tree_t, 3)
+            prefetch(fd, r, 0)
+            prefetch(fd, r, 8)
+            prefetch(fd, r, 16)
         kind = idd[i, EV_KIND]
         if kind == PAIR:
             j = idd[i, EV_PARTNER]

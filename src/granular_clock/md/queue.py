@@ -21,6 +21,8 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from granular_clock.md.branchless import select
+
 
 def tree_size(n: int) -> int:
     """``L``, the number of leaves: the next power of four >= ``n``."""
@@ -93,3 +95,32 @@ def tree_update(tree, tree_t, i, t_i):
             return
         tree[node] = w
         tree_t[node] = wt
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def tree_runner_up(tree, tree_t, levels):
+    """The disc with the earliest event after the root's, as far as the top
+    ``levels`` levels tell (exact unless it shares the root's subtree below them,
+    which for a uniformly placed runner-up happens once in ``4**levels``); -1 if
+    none is seen.  Reads only the top of the tree (always in cache) and jumps only
+    on the loop: a guess for prefetching, not for ordering."""
+    i = tree[1]
+    base = (tree.shape[0] + 2) // 4
+    node = np.int64(1)
+    best = np.inf
+    runner = np.int64(-1)
+    for _ in range(levels):
+        if node >= base:
+            break
+        c = 4 * node - 2
+        nxt = node
+        for q in range(4):
+            k = c + q
+            on_path = tree[k] == i
+            tk = select(on_path, np.inf, tree_t[k])
+            better = tk < best
+            best = select(better, tk, best)
+            runner = select(better, tree[k], runner)
+            nxt = select(on_path, k, nxt)
+        node = nxt
+    return runner
