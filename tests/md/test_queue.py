@@ -48,3 +48,71 @@ def test_the_compiled_and_python_paths_agree():
         tree_update.py_func(*python, i, t)
         np.testing.assert_array_equal(compiled[0], python[0])
         np.testing.assert_array_equal(compiled[1], python[1])
+
+
+@pytest.mark.parametrize("interleaved", [False, True])
+@pytest.mark.parametrize("n", [2, 5, 64, 700, 5000])
+def test_runner_up_is_the_second_earliest_unless_it_shares_the_winners_subtree(n, interleaved):
+    """``tree_runner_up`` (a prefetch guess) names the disc with the second earliest
+    event whenever that disc is not below the winner's node ``levels`` levels
+    down, and otherwise a disc that is not the winner; the engine's interleaved
+    tree (strided views) gives the same answers."""
+    from granular_clock.md.queue import tree_runner_up
+    from granular_clock.md.state import interleaved_tree
+
+    rng = np.random.default_rng(n)
+    tree, tree_t = new_tree(n)
+    if interleaved:
+        tree, tree_t = interleaved_tree(tree, tree_t)
+    base = (tree.shape[0] + 2) // 4
+    levels = 3
+    exact = 0
+    for _ in range(300):
+        times = rng.random(n)
+        tree_build(tree, tree_t, times)
+        first, second = np.argsort(times)[:2] if n > 1 else (0, -1)
+        got = tree_runner_up(tree, tree_t, levels)
+        assert got == tree_runner_up.py_func(tree, tree_t, levels)
+        # the winner's and the runner-up's ancestors `levels` levels below the root
+        depth = 0
+        size = tree.shape[0] - base
+        while 4**depth < size:
+            depth += 1
+        shift = max(depth - levels, 0)
+        same = (int(first) >> (2 * shift)) == (int(second) >> (2 * shift))
+        if not same:
+            assert got == second
+            exact += 1
+        else:
+            assert got != first
+    # a uniformly placed runner-up shares the winner's subtree once in 4**levels
+    assert exact >= 300 * (1 - 3 / 4**levels) - 15 if n >= 4**levels else exact >= 0
+
+
+def test_interleaved_tree_puts_a_nodes_children_in_one_cache_line():
+    from granular_clock.md.state import interleaved_tree
+
+    tree, tree_t = interleaved_tree(*new_tree(1000))
+    for node in (1, 2, 7, 300):
+        c = 4 * node - 2
+        start = tree_t[c:].ctypes.data
+        end = tree[c + 3 :].ctypes.data + 8
+        assert start % 64 == 0 and end - start == 64
+
+
+def test_prefetch_changes_no_value():
+    import numba
+
+    from granular_clock.md.prefetch import prefetch, prefetch_1d
+
+    @numba.njit
+    def touch(a, b, i):
+        prefetch(a, i, 1)
+        prefetch(a, -5, 0)  # out of range: harmless
+        prefetch_1d(b, i)
+        return a[i, 1] + b[i]
+
+    a = np.arange(12.0).reshape(6, 2)
+    b = np.arange(6.0)
+    assert touch(a, b, 4) == 9.0 + 4.0
+    assert touch.py_func(a, b, 4) == 9.0 + 4.0

@@ -87,7 +87,7 @@ from granular_clock.md.layout import (
     Y,
 )
 from granular_clock.md.pair import pair_contact_time, pair_impulse
-from granular_clock.md.prefetch import prefetch
+from granular_clock.md.prefetch import prefetch, prefetch_1d
 from granular_clock.md.queue import tree_build, tree_runner_up, tree_update
 from granular_clock.md.rng import standard_normal, uniform_open
 from granular_clock.md.walls import (
@@ -319,6 +319,7 @@ def run_events(
     T_G = fp[P_TG]
     v_min = fp[P_VMIN]
     far = fd.shape[0] >= PREFETCH_DISCS
+    tree_base = (tree.shape[0] + 2) // 4
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
@@ -335,6 +336,15 @@ def run_events(
             prefetch(fd, r, 0)
             prefetch(fd, r, 8)
             prefetch(fd, r, 16)
+            # and the bottom of the climbs that will follow this event (i's) and the
+            # next one (r's)
+            node = tree_base + i
+            node_r = tree_base + r
+            for _ in range(3):
+                prefetch_1d(tree_t, node)
+                prefetch_1d(tree_t, node_r)
+                node = (node + 2) >> 2
+                node_r = (node_r + 2) >> 2
         kind = idd[i, EV_KIND]
         if kind == PAIR:
             j = idd[i, EV_PARTNER]

@@ -15,7 +15,8 @@ Dynamic arrays (saved in checkpoints, bit for bit):
 
 In memory the per-disc data are packed instead (:mod:`granular_clock.md.layout`):
 the running state's ``fdisc`` and ``idisc`` are float and integer views
-``[N, ROW]`` of one cache-aligned buffer.  :func:`saved_state` and
+``[N, ROW]`` of one cache-aligned buffer, and ``tree`` and ``tree_t`` strided
+views of one buffer of (time, disc) pairs (:func:`interleaved_tree`).  :func:`saved_state` and
 :func:`running_state` convert between the two forms.
 """
 
@@ -78,6 +79,20 @@ def packed_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
     return idisc.view(np.float64), idisc
 
 
+def interleaved_tree(tree: np.ndarray, tree_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The queue arrays as strided views ``(tree, tree_t)`` of one buffer holding
+    each node's time and disc side by side, placed so that the four children of a
+    node (``4k - 2 .. 4k + 1``: 64 bytes) fill one cache line: a level of a climb
+    then reads one line instead of two to four."""
+    size = tree.shape[0]
+    buf = aligned_array(2 * size + 4, np.int64)
+    times = buf.view(np.float64)[4::2]  # node k's time at byte 32 + 16 k
+    discs = buf[5::2]
+    times[:] = tree_t
+    discs[:] = tree
+    return discs, times
+
+
 def empty_state(n: int, n_cells: int) -> dict[str, np.ndarray]:
     """Zeroed running state for ``n`` discs in ``n_cells`` level cells (no links,
     no events, never collided)."""
@@ -85,7 +100,7 @@ def empty_state(n: int, n_cells: int) -> dict[str, np.ndarray]:
     fdisc[:, T_LAST] = -np.inf
     idisc[:, NXT] = -1
     idisc[:, PRV] = -1
-    tree, tree_t = (aligned_array(a.shape, a.dtype, a) for a in new_tree(n))
+    tree, tree_t = interleaved_tree(*new_tree(n))
     return {
         "fdisc": fdisc,
         "idisc": idisc,
@@ -125,4 +140,5 @@ def running_state(saved: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     out = {k: aligned_array(saved[k].shape, saved[k].dtype, saved[k]) for k in DYNAMIC_ARRAYS}
     out["fdisc"] = fdisc
     out["idisc"] = idisc
+    out["tree"], out["tree_t"] = interleaved_tree(saved["tree"], saved["tree_t"])
     return out
