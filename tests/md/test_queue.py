@@ -53,11 +53,11 @@ def test_the_compiled_and_python_paths_agree():
 @pytest.mark.parametrize("interleaved", [False, True])
 @pytest.mark.parametrize("n", [2, 5, 64, 700, 5000])
 def test_runner_up_is_the_second_earliest_unless_it_shares_the_winners_subtree(n, interleaved):
-    """``tree_runner_up`` (a prefetch guess) names the disc with the second earliest
+    """``tree_runner_ups`` (a prefetch guess) names first the disc with the second earliest
     event whenever that disc is not below the winner's node ``levels`` levels
     down, and otherwise a disc that is not the winner; the engine's interleaved
     tree (strided views) gives the same answers."""
-    from granular_clock.md.queue import tree_runner_up
+    from granular_clock.md.queue import tree_runner_ups
     from granular_clock.md.state import interleaved_tree
 
     rng = np.random.default_rng(n)
@@ -71,8 +71,8 @@ def test_runner_up_is_the_second_earliest_unless_it_shares_the_winners_subtree(n
         times = rng.random(n)
         tree_build(tree, tree_t, times)
         first, second = np.argsort(times)[:2] if n > 1 else (0, -1)
-        got = tree_runner_up(tree, tree_t, levels)
-        assert got == tree_runner_up.py_func(tree, tree_t, levels)
+        got = tree_runner_ups(tree, tree_t, levels)[0]
+        assert got == tree_runner_ups.py_func(tree, tree_t, levels)[0]
         # the winner's and the runner-up's ancestors `levels` levels below the root
         depth = 0
         size = tree.shape[0] - base
@@ -116,3 +116,28 @@ def test_prefetch_changes_no_value():
     b = np.arange(6.0)
     assert touch(a, b, 4) == 9.0 + 4.0
     assert touch.py_func(a, b, 4) == 9.0 + 4.0
+
+
+@pytest.mark.parametrize("n", [3, 16, 700, 12000])
+def test_two_runner_ups_are_the_second_and_third_when_in_other_quarters(n):
+    """``tree_runner_ups`` gives the third earliest second whenever the three
+    earliest sit under different children of the root (then each is its child's
+    winner); never the winner."""
+    from granular_clock.md.queue import tree_runner_ups
+
+    rng = np.random.default_rng(n + 1)
+    tree, tree_t = new_tree(n)
+    base = (tree.shape[0] + 2) // 4
+    quarter = (tree.shape[0] - base) // 4  # discs under one child of the root
+    checked = 0
+    for _ in range(300):
+        times = rng.random(n)
+        tree_build(tree, tree_t, times)
+        first, second, third = np.argsort(times)[:3]
+        r1, r2 = tree_runner_ups(tree, tree_t, 3)
+        assert (r1, r2) == tree_runner_ups.py_func(tree, tree_t, 3)
+        assert r2 != first and (r2 != r1 or r2 == -1)
+        if len({first // quarter, second // quarter, third // quarter}) == 3:
+            assert (r1, r2) == (second, third)
+            checked += 1
+    assert checked > 20

@@ -88,7 +88,7 @@ from granular_clock.md.layout import (
 )
 from granular_clock.md.pair import pair_contact_time, pair_impulse
 from granular_clock.md.prefetch import prefetch, prefetch_1d
-from granular_clock.md.queue import tree_build, tree_runner_up, tree_update
+from granular_clock.md.queue import tree_build, tree_runner_ups, tree_update
 from granular_clock.md.rng import standard_normal, uniform_open
 from granular_clock.md.walls import (
     PARTITION_LEFT_FACE,
@@ -121,6 +121,22 @@ PREFETCH_DISCS = 16384
 # indices into the float parameter vector ``fp``
 P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10)
 N_FLOAT_PARAMS = 10
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _strip(cx, cy, dcx, dcy, k, nx, ny, row, off):
+    """The cells of a base-resolution level (``row`` cells a row, from ``off``) that
+    come into a reach of ``k`` cells when a disc steps by ``(dcx, dcy)`` (one of
+    them 0) into base cell ``(cx, cy)``: the column (or row) ``k`` cells ahead,
+    clipped to the grid, as ``(first cell, stride, count)``.  Chosen without jumps
+    (the direction is a coin toss)."""
+    horizontal = dcx != 0
+    lx = select(horizontal, cx + dcx * k, max(cx - k, 0))
+    ly = select(horizontal, max(cy - k, 0), cy + dcy * k)
+    inside = (lx >= 0) & (lx < nx) & (ly >= 0) & (ly < ny)
+    count = select(horizontal, min(cy + k, ny - 1) - ly, min(cx + k, nx - 1) - lx) + 1
+    stride = select(horizontal, row, np.int64(1))
+    return off + ly * row + lx, stride, select(inside, count, np.int64(0))
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
@@ -229,7 +245,6 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
     # after a crossing: the direction moved, one of them 0 (for the strips below)
     dcx = cxi - old_cx
     dcy = cyi - old_cy
-    horizontal = dcx != 0
     for u in range(n_species):
         k = grid[G_HEADER + 4 * n_species + s * n_species + u]
         m = grid[G_HEADER + u]
@@ -245,17 +260,10 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
         # have been scanned before a disc entered it without that disc having
         # scanned us, so coarse levels are scanned whole.
         if incremental and m == 1:
-            # one step across a cell edge brings exactly one strip of cells into
-            # reach: the column (or row) k cells ahead, clipped to the grid; chosen
-            # without jumps (the direction is a coin toss)
-            lx = select(horizontal, cxi + dcx * k, lx0)
-            ly = select(horizontal, ly0, cyi + dcy * k)
-            inside = (lx >= 0) & (lx < nx) & (ly >= 0) & (ly < ny)
-            count = select(horizontal, ly1 - ly0, lx1 - lx0) + 1
-            stride = select(horizontal, row, np.int64(1))
-            c = off + ly * row + lx
+            # one step across a cell edge brings exactly one strip of cells into reach
+            c, stride, count = _strip(cxi, cyi, dcx, dcy, k, nx, ny, row, off)
             n = 0
-            for _ in range(select(inside, count, np.int64(0))):
+            for _ in range(count):
                 n = _gather(heads[c], idd, scratch, n)
                 c += stride
             pbest, ppartner, ppcount = _check(
@@ -299,6 +307,35 @@ def thermal_floor_velocity(rng, temperature, mass):
     return vxn, vyn
 
 
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _prefetch_event(q, fd, idd, heads, grid):
+    """Prefetch what disc ``q``'s pending event will read: its partner's row (a
+    disc--disc contact) or the heads of the cells a crossing brings into reach."""
+    kind = idd[q, EV_KIND]
+    partner = idd[q, EV_PARTNER]
+    j = select(kind == PAIR, partner, q)
+    prefetch(fd, j, 0)
+    prefetch(fd, j, 8)
+    prefetch(fd, j, 16)
+    cross = kind == CROSS
+    dcx = np.int64(cross & (partner == CROSS_RIGHT)) - np.int64(cross & (partner == CROSS_LEFT))
+    dcy = np.int64(cross & (partner == CROSS_UP)) - np.int64(cross & (partner == CROSS_DOWN))
+    cx = idd[q, CX] + dcx
+    cy = idd[q, CY] + dcy
+    n_species = grid[G_S]
+    s = idd[q, SPECIES]
+    for u in range(n_species):
+        if grid[G_HEADER + u] != 1:
+            continue
+        k = grid[G_HEADER + 4 * n_species + s * n_species + u]
+        row = grid[G_HEADER + n_species + u]
+        off = grid[G_HEADER + 3 * n_species + u]
+        c, stride, count = _strip(cx, cy, dcx, dcy, k, grid[G_NX], grid[G_NY], row, off)
+        for _ in range(count):
+            prefetch_1d(heads, c)
+            c += stride
+
+
 @numba.njit(cache=True, _nrt=False)
 def run_events(
     t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid, scratch
@@ -332,10 +369,10 @@ def run_events(
         if far:
             # the next event is almost always the runner-up's: start loading its row
             # now (a large state does not fit in cache, and the next disc is anywhere)
-            r = tree_runner_up(tree, tree_t, 3)
-            prefetch(fd, r, 0)
-            prefetch(fd, r, 8)
-            prefetch(fd, r, 16)
+            r, r2 = tree_runner_ups(tree, tree_t, 3)
+            prefetch(fd, r2, 0)
+            prefetch(fd, r2, 8)
+            prefetch(fd, r2, 16)
             # and the bottom of the climbs that will follow this event (i's) and the
             # next one (r's)
             node = tree_base + i
@@ -345,6 +382,9 @@ def run_events(
                 prefetch_1d(tree_t, node_r)
                 node = (node + 2) >> 2
                 node_r = (node_r + 2) >> 2
+            # The next disc's row was asked for one event ago: start loading what its
+            # event will read, the partner's row or the cells coming into reach
+            _prefetch_event(select(r >= 0, r, i), fd, idd, heads, grid)
         kind = idd[i, EV_KIND]
         if kind == PAIR:
             j = idd[i, EV_PARTNER]

@@ -98,17 +98,23 @@ def tree_update(tree, tree_t, i, t_i):
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
-def tree_runner_up(tree, tree_t, levels):
-    """The disc with the earliest event after the root's, as far as the top
-    ``levels`` levels tell (exact unless it shares the root's subtree below them,
-    which for a uniformly placed runner-up happens once in ``4**levels``); -1 if
-    none is seen.  Reads only the top of the tree (always in cache) and jumps only
-    on the loop: a guess for prefetching, not for ordering."""
+def tree_runner_ups(tree, tree_t, levels):
+    """The discs with the second and third earliest events, as far as the top
+    ``levels`` levels tell; -1 where none is seen.
+
+    The runner-up is exact unless it shares the root's subtree below those
+    levels, which for a uniformly placed runner-up happens once in
+    ``4**levels``; the third is exact when the three earliest sit under different
+    children of the root.  Reads only the top of the tree (always in cache) and
+    jumps only on the loops: a guess for prefetching, not for ordering.
+    """
     i = tree[1]
     base = (tree.shape[0] + 2) // 4
     node = np.int64(1)
     best = np.inf
-    runner = np.int64(-1)
+    second = np.inf
+    r1 = np.int64(-1)
+    r2 = np.int64(-1)
     for _ in range(levels):
         if node >= base:
             break
@@ -118,9 +124,14 @@ def tree_runner_up(tree, tree_t, levels):
             k = c + q
             on_path = tree[k] == i
             tk = select(on_path, np.inf, tree_t[k])
-            better = tk < best
-            best = select(better, tk, best)
-            runner = select(better, tree[k], runner)
+            d = tree[k]
+            first = tk < best
+            runner = tk < second
+            # a new best pushes the old one to second place
+            second = select(first, best, select(runner, tk, second))
+            r2 = select(first, r1, select(runner, d, r2))
+            best = select(first, tk, best)
+            r1 = select(first, d, r1)
             nxt = select(on_path, k, nxt)
         node = nxt
-    return runner
+    return r1, r2
