@@ -4,9 +4,11 @@ Runs the same code path as ``granular-clock simulate`` (:func:`simulate`), on th
 paper's mixture at ``gamma = 0.58`` (500 small + 100 big discs, size ratio 8,
 W = 200, H = 185) and on copies widened to 10x and 100x the discs (W scaled by the
 same factor, H kept: same area fraction, same floor coverage, same gamma).  The
-start of each run (from the Fig. 1a state) is a transient; the rate printed is
-over the whole run, set-up included, per wall-clock second and per CPU second of
-the process (the latter is what to compare on a machine shared with other work).
+start of each run (from the Fig. 1a state) is a transient.  Two rates are
+printed: collisions per wall-clock second of the run's loop (``simulate``'s own
+timer: sampling, checkpoints and progress included, the set-up -- placing the
+discs, the first predictions -- excluded), and collisions per CPU second of the
+whole ``simulate()`` call, set-up included (about 1 s of the 60,000-disc run).
 
 Usage::
 
