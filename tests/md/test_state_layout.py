@@ -8,17 +8,28 @@ from granular_clock.md.simulation import Simulation
 from granular_clock.md.state import aligned_array, running_state, saved_state
 
 
+def _bytes(col, size):
+    return set(range(col * size, (col + 1) * size))
+
+
 def test_columns_are_distinct_and_fit_in_a_row():
-    floats = set(layout.FDISC_COLUMNS)
-    ints = set(layout.IDISC_COLUMNS)
-    assert len(floats) == layout.NF and len(ints) == layout.NI
-    assert not floats & ints
-    assert max(floats | ints) < layout.ROW
+    floats = [c for c in layout.FDISC_COLUMNS if c is not None]  # (mass: the species')
+    ints = list(layout.IDISC_COLUMNS)
+    assert len(set(floats)) == len(floats) and len(set(ints)) == len(ints)
+    taken: set[int] = set()
+    for c in floats:
+        assert not taken & _bytes(c, 8)
+        taken |= _bytes(c, 8)
+    for c in ints:
+        assert not taken & _bytes(c, 4)
+        taken |= _bytes(c, 4)
+    assert max(taken) < layout.ROW * 8
     # what a neighbour scan reads of a candidate is one cache line
-    scan = {layout.X, layout.Y, layout.VX, layout.VY, layout.T_LOCAL, layout.RADIUS,
-            layout.NXT, layout.COUNTER}
-    assert {c * 8 // layout.ROW_ALIGN for c in scan} == {0}
-    assert layout.ROW * 8 % layout.ROW_ALIGN == 0
+    scan = _bytes(layout.X, 8) | _bytes(layout.Y, 8) | _bytes(layout.VX, 8) | _bytes(
+        layout.VY, 8) | _bytes(layout.T_LOCAL, 8) | _bytes(layout.RADIUS, 8) | _bytes(
+        layout.NXT, 4) | _bytes(layout.COUNTER, 4)
+    assert {b // layout.ROW_ALIGN for b in scan} == {0}
+    assert layout.ROW * 8 == 2 * layout.ROW_ALIGN
 
 
 def test_rows_start_on_cache_lines_and_views_share_memory():
@@ -27,8 +38,9 @@ def test_rows_start_on_cache_lines_and_views_share_memory():
     assert fd.ctypes.data == idd.ctypes.data
     assert fd.ctypes.data % layout.ROW_ALIGN == 0
     assert fd.strides[0] == layout.ROW * 8
+    assert idd.dtype == np.int32 and idd.shape == (sim.n, 2 * layout.ROW)
     fd[3, layout.X] = 1.25
-    assert idd[3, layout.X] == np.float64(1.25).view(np.int64)
+    assert idd[3, 2 * layout.X : 2 * layout.X + 2].view(np.float64)[0] == 1.25
 
 
 def test_large_arrays_start_on_huge_pages():
@@ -40,12 +52,12 @@ def test_large_arrays_start_on_huge_pages():
 def test_saved_form_round_trips_bit_for_bit():
     sim = Simulation(SimulationConfig(duration=1.0, seed=4))
     sim.advance(20.0)
-    saved = saved_state(sim.state)
+    saved = saved_state(sim.state, sim.mass)
     assert saved["fdisc"].shape == (sim.n, layout.NF)
     assert saved["idisc"].shape == (sim.n, layout.NI)
     np.testing.assert_array_equal(saved["fdisc"][:, layout.FDISC_NAMES.index("x")],
                                   sim.disc("x"))
-    again = saved_state(running_state(saved))
+    again = saved_state(running_state(saved), sim.mass)
     for name, arr in saved.items():
         assert arr.dtype == again[name].dtype
         assert arr.tobytes() == again[name].tobytes(), name
@@ -58,4 +70,23 @@ def test_resumed_saved_state_continues_the_same_trajectory():
     b = Simulation(cfg, state=a.state_dict())
     a.advance(30.0)
     b.advance(30.0)
+    assert a.state_dict()["fdisc"].tobytes() == b.state_dict()["fdisc"].tobytes()
+
+
+def test_counters_wrap_at_32_bits_and_stay_comparable():
+    """Counters are compared for equality only: a saved counter past 2**31 loads
+    as its 32-bit wrap and the run goes on (stale events still recognised)."""
+    cfg = SimulationConfig(duration=1.0, seed=8)
+    a = Simulation(cfg)
+    a.advance(5.0)
+    saved = a.state_dict()
+    col = layout.IDISC_NAMES.index("counter")
+    pcol = layout.IDISC_NAMES.index("ev_pcount")
+    qcol = layout.IDISC_NAMES.index("pair_pcount")
+    shift = np.int64(3 * 2**32)  # a multiple of 2**32: the same 32-bit values
+    for c in (col, pcol, qcol):
+        saved["idisc"][:, c] += shift
+    b = Simulation(cfg, state=saved)
+    a.advance(15.0)
+    b.advance(15.0)
     assert a.state_dict()["fdisc"].tobytes() == b.state_dict()["fdisc"].tobytes()

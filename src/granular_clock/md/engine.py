@@ -70,7 +70,6 @@ from granular_clock.md.layout import (
     G_NX,
     G_NY,
     G_S,
-    MASS,
     NXT,
     PAIR_PARTNER,
     PAIR_PCOUNT,
@@ -118,9 +117,10 @@ C_PAIR, C_FLOOR, C_WALL, C_PARTITION, C_CORNER, C_CELL, C_STALE, C_TC = range(8)
 #: whose state fits in it): see ``benchmarks/README.md``.
 PREFETCH_DISCS = 16384
 
-# indices into the float parameter vector ``fp``
+# indices into the float parameter vector ``fp``; the species' masses follow
 P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10)
 N_FLOAT_PARAMS = 10
+P_MASS = N_FLOAT_PARAMS  # fp[P_MASS + s]: mass of species s
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
@@ -316,7 +316,6 @@ def _prefetch_event(q, fd, idd, heads, grid):
     j = select(kind == PAIR, partner, q)
     prefetch(fd, j, 0)
     prefetch(fd, j, 8)
-    prefetch(fd, j, 16)
     cross = kind == CROSS
     dcx = np.int64(cross & (partner == CROSS_RIGHT)) - np.int64(cross & (partner == CROSS_LEFT))
     dcy = np.int64(cross & (partner == CROSS_UP)) - np.int64(cross & (partner == CROSS_DOWN))
@@ -372,7 +371,6 @@ def run_events(
             r, r2 = tree_runner_ups(tree, tree_t, 3)
             prefetch(fd, r2, 0)
             prefetch(fd, r2, 8)
-            prefetch(fd, r2, 16)
             # and the bottom of the climbs that will follow this event (i's) and the
             # next one (r's)
             node = tree_base + i
@@ -409,7 +407,9 @@ def run_events(
                     counts[C_TC] += 1
             vn = (fd[i, VX] - fd[j, VX]) * ex + (fd[i, VY] - fd[j, VY]) * ey
             if vn < 0.0:
-                ji, jj = pair_impulse(vn, fd[i, MASS], fd[j, MASS], restitution)
+                mi = fp[P_MASS + idd[i, SPECIES]]
+                mj = fp[P_MASS + idd[j, SPECIES]]
+                ji, jj = pair_impulse(vn, mi, mj, restitution)
                 fd[i, VX] -= ji * ex
                 fd[i, VY] -= ji * ey
                 fd[j, VX] += jj * ex
@@ -437,7 +437,8 @@ def run_events(
             if code == WALL_FLOOR:
                 counts[C_FLOOR] += 1
                 if thermal:
-                    fd[i, VX], fd[i, VY] = thermal_floor_velocity(rng, T_G, fd[i, MASS])
+                    fd[i, VX], fd[i, VY] = thermal_floor_velocity(
+                        rng, T_G, fp[P_MASS + idd[i, SPECIES]])
                 else:
                     fd[i, VY] = max(abs(fd[i, VY]), v_min)
             elif code == WALL_LEFT:
@@ -514,7 +515,7 @@ def initialise(t, fd, idd, heads, tree, tree_t, fp, grid, scratch):
 
 
 @numba.njit(cache=True)
-def observe(t, fd, idd, n_species, half, g, n_left, temperature, mean_height):
+def observe(t, fd, idd, n_species, half, g, species_mass, n_left, temperature, mean_height):
     """Observables at time ``t`` (state not modified), written into the outputs.
 
     ``n_left[s]``: fraction of species ``s`` with centre at ``x < W/2``;
@@ -531,7 +532,7 @@ def observe(t, fd, idd, n_species, half, g, n_left, temperature, mean_height):
         xi, yi, vxi, vyi = position_at(fd, i, t, g)
         s = idd[i, SPECIES]
         count[s] += 1.0
-        energy[s] += 0.5 * fd[i, MASS] * (vxi * vxi + vyi * vyi)
+        energy[s] += 0.5 * species_mass[s] * (vxi * vxi + vyi * vyi)
         side = 0 if xi < half else 1
         if side == 0:
             left[s] += 1.0

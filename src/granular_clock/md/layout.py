@@ -1,31 +1,35 @@
 """Memory layout of the engine state: column numbers of the packed per-disc rows
 and of the static grid description.
 
-Per-disc data live in one row-major buffer, one row of ``ROW`` 8-byte words per
-disc, aligned on 64-byte cache lines.  The engine sees it through two views of
-the same memory, ``fdisc`` (float64) and ``idisc`` (int64), each column being
-either a float or an integer one, so a compiled function takes a handful of
-arguments rather than thirty.  The row is three cache lines, grouped by use:
+Per-disc data live in one row-major buffer, one row of ``ROW`` 8-byte words (two
+64-byte cache lines) per disc, rows aligned on cache lines.  The engine sees it
+through two views of the same memory, ``fdisc`` (float64, ``[N, ROW]``) and
+``idisc`` (int32, ``[N, 2 ROW]``), each column being either a float or an
+integer one, so a compiled function takes a handful of arguments rather than
+thirty.  The row is grouped by use:
 
-line 0: ``X, Y, VX, VY, T_LOCAL, RADIUS, NXT, COUNTER``
+line 0: ``X, Y, VX, VY, T_LOCAL, RADIUS`` (float), ``NXT, COUNTER, PRV, SPECIES`` (int32)
     all that a neighbour scan reads of a candidate: position and velocity at the
     disc's own time ``T_LOCAL`` (flights are lazy), radius, the next disc of its
-    cell list, and its counter of velocity changes (event invalidation);
-line 1: ``EV_T, EV_KIND, EV_PARTNER, EV_PCOUNT, CX, CY, SPECIES, PRV``
+    cell list, its counter of velocity changes (event invalidation); and the
+    previous disc of the list and the species;
+line 1: ``EV_T, PAIR_T, WALL_T, T_LAST`` (float), ``EV_KIND, EV_PARTNER,
+EV_PCOUNT, CX, CY, PAIR_PARTNER, PAIR_PCOUNT, WALL_CODE`` (int32)
     the pending event (time, kind, partner, the partner's counter when
-    predicted), the base cell, the species and the previous disc of the cell list;
-line 2: ``T_LAST, MASS, PAIR_T, WALL_T, PAIR_PARTNER, PAIR_PCOUNT, WALL_CODE``
-    time of the last contact of any kind (TC model), mass, the earliest
-    disc--disc contact of the last neighbour scan (time, partner, its counter),
-    the earliest flat-wall contact (time, which wall); one word spare.
+    predicted), the earliest disc--disc contact of the last neighbour scan, the
+    earliest flat-wall contact, the time of the last contact of any kind (TC
+    model), the base cell.
 
-A disc whose event is processed is thus three cache lines, and a candidate of a
-neighbour scan one (they count for large systems, whose state does not fit in
-cache).
+A disc whose event is processed is thus two adjacent cache lines, and a
+candidate of a neighbour scan one (they count for large systems, whose state
+does not fit in cache).  Masses are the species' (``fp``, see
+:mod:`granular_clock.md.engine`).  Counters are 32-bit and wrap: they are only
+compared for equality, and an event goes stale after one change.
 
 Saved states (checkpoints) keep the unpacked tables ``fdisc`` float64 ``[N, NF]``
-(columns :data:`FDISC_NAMES`) and ``idisc`` int64 ``[N, NI]`` (columns
-:data:`IDISC_NAMES`): :mod:`granular_clock.md.state` converts.
+(columns :data:`FDISC_NAMES`, the masses included) and ``idisc`` int64
+``[N, NI]`` (columns :data:`IDISC_NAMES`): :mod:`granular_clock.md.state`
+converts.
 
 ``grid`` int64
     ``[nx, ny, S, level_mult[S], level_nx[S], level_ny[S], level_off[S],
@@ -34,16 +38,20 @@ Saved states (checkpoints) keep the unpacked tables ``fdisc`` float64 ``[N, NF]`
 
 from __future__ import annotations
 
-X, Y, VX, VY, T_LOCAL, RADIUS, NXT, COUNTER = range(8)
-EV_T, EV_KIND, EV_PARTNER, EV_PCOUNT, CX, CY, SPECIES, PRV = range(8, 16)
-T_LAST, MASS, PAIR_T, WALL_T, PAIR_PARTNER, PAIR_PCOUNT, WALL_CODE = range(16, 23)
-ROW = 24
+# float64 columns (8-byte words)
+X, Y, VX, VY, T_LOCAL, RADIUS = range(6)
+EV_T, PAIR_T, WALL_T, T_LAST = range(8, 12)
+# int32 columns (4-byte units): line 0 from byte 48, line 1 from byte 96
+NXT, COUNTER, PRV, SPECIES = range(12, 16)
+EV_KIND, EV_PARTNER, EV_PCOUNT, CX, CY, PAIR_PARTNER, PAIR_PCOUNT, WALL_CODE = range(24, 32)
+ROW = 16
 ROW_ALIGN = 64  # bytes
 
 # the saved tables: their column names and where each sits in a packed row
+# (the masses, None here, come from the species)
 FDISC_NAMES = ("x", "y", "vx", "vy", "t_local", "radius", "mass", "t_last", "ev_t",
                "pair_t", "wall_t")
-FDISC_COLUMNS = (X, Y, VX, VY, T_LOCAL, RADIUS, MASS, T_LAST, EV_T, PAIR_T, WALL_T)
+FDISC_COLUMNS = (X, Y, VX, VY, T_LOCAL, RADIUS, None, T_LAST, EV_T, PAIR_T, WALL_T)
 NF = len(FDISC_NAMES)
 IDISC_NAMES = ("species", "counter", "cx", "cy", "nxt", "prv", "ev_kind", "ev_partner",
                "ev_pcount", "pair_partner", "pair_pcount", "wall_code")

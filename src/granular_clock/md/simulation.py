@@ -68,7 +68,8 @@ class Simulation:
         self.n_species = len(counts)
         levels = build_levels(config.W, config.H, diam, cell_size=config.base_cell_size)
         self.levels = levels
-        self.fp = np.zeros(engine.N_FLOAT_PARAMS)
+        self.fp = np.zeros(engine.N_FLOAT_PARAMS + self.n_species)
+        self.fp[engine.P_MASS :] = [s.mass for s in config.species]
         self.fp[engine.P_W] = config.W
         self.fp[engine.P_H] = config.H
         self.fp[engine.P_WALL_H] = config.wall_height
@@ -185,7 +186,6 @@ class Simulation:
             fd[:, col] = np.asarray(value, dtype=np.float64)
         fd[:, layout.T_LOCAL] = t
         fd[:, layout.RADIUS] = self.radius
-        fd[:, layout.MASS] = self.mass
         state["idisc"][:, layout.SPECIES] = self.species
         state["clock"][0] = t
         engine.initialise(float(t), fd, state["idisc"], state["heads"], state["tree"],
@@ -205,8 +205,11 @@ class Simulation:
                     "another system or another engine version"
                 )
         out = running_state({name: np.asarray(state[name]) for name in DYNAMIC_ARRAYS})
-        if not np.array_equal(out["fdisc"][:, layout.RADIUS], self.radius) or not np.array_equal(
-            out["idisc"][:, layout.SPECIES], self.species
+        saved_mass = np.asarray(state["fdisc"])[:, layout.FDISC_NAMES.index("mass")]
+        if (
+            not np.array_equal(out["fdisc"][:, layout.RADIUS], self.radius)
+            or not np.array_equal(out["idisc"][:, layout.SPECIES], self.species)
+            or not np.array_equal(saved_mass, self.mass)
         ):
             raise FileFormatError("saved state holds other discs than the configuration")
         return out
@@ -214,6 +217,8 @@ class Simulation:
     def disc(self, name: str) -> np.ndarray:
         """View of one per-disc column of the state (``"x"``, ``"counter"``, ...;
         names in :mod:`granular_clock.md.layout`), shape [N]."""
+        if name == "mass":
+            return self.mass  # (the species', not stored per disc)
         if name in layout.FDISC_NAMES:
             return self.state["fdisc"][:, layout.FDISC_COLUMNS[layout.FDISC_NAMES.index(name)]]
         if name in layout.IDISC_NAMES:
@@ -258,7 +263,8 @@ class Simulation:
         mean_height = np.zeros((self.n_species, 2))
         engine.observe(
             self.time, self.state["fdisc"], self.state["idisc"], self.n_species,
-            0.5 * self.config.W, self.config.g, n_left, temperature, mean_height,
+            0.5 * self.config.W, self.config.g, self.fp[engine.P_MASS :], n_left, temperature,
+            mean_height,
         )
         return {"n_left": n_left, "temperature": temperature, "mean_height": mean_height}
 
@@ -303,7 +309,7 @@ class Simulation:
     def state_dict(self) -> dict[str, np.ndarray]:
         """Copies of the dynamic arrays, in their saved form (a checkpoint: see
         :mod:`granular_clock.md.state`)."""
-        return saved_state(self.state)
+        return saved_state(self.state, self.mass)
 
 
 def _max_overlap(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:

@@ -14,8 +14,8 @@ Dynamic arrays (saved in checkpoints, bit for bit):
   float64 ``[1]``: current time.
 
 In memory the per-disc data are packed instead (:mod:`granular_clock.md.layout`):
-the running state's ``fdisc`` and ``idisc`` are float and integer views
-``[N, ROW]`` of one cache-aligned buffer, and ``tree`` and ``tree_t`` strided
+the running state's ``fdisc`` and ``idisc`` are float64 and int32 views of one
+cache-aligned buffer, and ``tree`` and ``tree_t`` strided
 views of one buffer of (time, disc) pairs (:func:`interleaved_tree`).  :func:`saved_state` and
 :func:`running_state` convert between the two forms.
 """
@@ -74,9 +74,10 @@ def aligned_array(shape, dtype, fill=0) -> np.ndarray:
 
 def packed_rows(n: int) -> tuple[np.ndarray, np.ndarray]:
     """Zeroed per-disc rows for ``n`` discs: the views ``(fdisc, idisc)``, float64
-    and int64 ``[n, ROW]``, of one buffer whose rows start on cache lines."""
-    idisc = aligned_array((n, ROW), np.int64)
-    return idisc.view(np.float64), idisc
+    ``[n, ROW]`` and int32 ``[n, 2 ROW]``, of one buffer whose rows start on cache
+    lines."""
+    fdisc = aligned_array((n, ROW), np.float64)
+    return fdisc, fdisc.view(np.int32)
 
 
 def interleaved_tree(tree: np.ndarray, tree_t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -121,11 +122,15 @@ def saved_shapes(n: int, n_cells: int) -> dict[str, tuple[int, ...]]:
     return shapes
 
 
-def saved_state(running: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Copies of the running state's arrays in their saved form."""
+def saved_state(running: dict[str, np.ndarray], mass: np.ndarray) -> dict[str, np.ndarray]:
+    """Copies of the running state's arrays in their saved form (``mass``: each
+    disc's mass, for the ``mass`` column)."""
     out = {k: v.copy() for k, v in running.items() if k not in ("fdisc", "idisc")}
-    out["fdisc"] = running["fdisc"][:, list(FDISC_COLUMNS)]
-    out["idisc"] = running["idisc"][:, list(IDISC_COLUMNS)]
+    fdisc = np.empty((running["fdisc"].shape[0], NF))
+    for k, col in enumerate(FDISC_COLUMNS):
+        fdisc[:, k] = mass if col is None else running["fdisc"][:, col]
+    out["fdisc"] = fdisc
+    out["idisc"] = running["idisc"][:, list(IDISC_COLUMNS)].astype(np.int64)
     return {k: out[k] for k in DYNAMIC_ARRAYS}
 
 
@@ -135,8 +140,11 @@ def running_state(saved: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     :func:`saved_shapes`."""
     n = saved["fdisc"].shape[0]
     fdisc, idisc = packed_rows(n)
-    fdisc[:, list(FDISC_COLUMNS)] = saved["fdisc"]
-    idisc[:, list(IDISC_COLUMNS)] = saved["idisc"]
+    for k, col in enumerate(FDISC_COLUMNS):
+        if col is not None:
+            fdisc[:, col] = saved["fdisc"][:, k]
+    # (counters wrap at 32 bits: see granular_clock.md.layout)
+    idisc[:, list(IDISC_COLUMNS)] = saved["idisc"].astype(np.int32)
     out = {k: aligned_array(saved[k].shape, saved[k].dtype, saved[k]) for k in DYNAMIC_ARRAYS}
     out["fdisc"] = fdisc
     out["idisc"] = idisc
