@@ -90,3 +90,48 @@ def test_counters_wrap_at_32_bits_and_stay_comparable():
     a.advance(15.0)
     b.advance(15.0)
     assert a.state_dict()["fdisc"].tobytes() == b.state_dict()["fdisc"].tobytes()
+
+
+def _corrupted(saved, name, disc, value):
+    out = {k: v.copy() for k, v in saved.items()}
+    out["idisc"][disc, layout.IDISC_NAMES.index(name)] = value
+    return out
+
+
+def test_saved_states_with_broken_cell_lists_are_refused():
+    """The engine follows the links without checking them, so a resume checks
+    them first: a loop, a link out of range, a disc listed in another cell or
+    in none all stop with a FileFormatError."""
+    import pytest
+
+    from granular_clock.errors import FileFormatError
+
+    cfg = SimulationConfig(duration=1.0, seed=9)
+    sim = Simulation(cfg)
+    sim.advance(3.0)
+    saved = sim.state_dict()
+    Simulation(cfg, state=saved)  # intact: accepted
+    nxt = saved["idisc"][:, layout.IDISC_NAMES.index("nxt")]
+    member = int(np.flatnonzero(nxt >= 0)[0])  # a disc with a successor
+    cx = saved["idisc"][member, layout.IDISC_NAMES.index("cx")]
+    for broken in (
+        _corrupted(saved, "nxt", member, member),  # a loop
+        _corrupted(saved, "nxt", member, sim.n + 5),  # out of range
+        _corrupted(saved, "prv", int(nxt[member]), -1),  # a back link lost
+        _corrupted(saved, "cx", member, (cx + 3) % sim.levels["nx"]),  # another cell
+    ):
+        with pytest.raises(FileFormatError):
+            Simulation(cfg, state=broken)
+    lost = {k: v.copy() for k, v in saved.items()}
+    lost["heads"][np.flatnonzero(lost["heads"] >= 0)[0]] = -1  # a whole list dropped
+    with pytest.raises(FileFormatError):
+        Simulation(cfg, state=lost)
+
+
+def test_mass_column_is_the_species_and_read_only():
+    sim = Simulation(SimulationConfig(duration=1.0))
+    mass = sim.disc("mass")
+    np.testing.assert_array_equal(mass, sim.mass)
+    assert not mass.flags.writeable
+    saved = sim.state_dict()
+    np.testing.assert_array_equal(saved["fdisc"][:, layout.FDISC_NAMES.index("mass")], sim.mass)

@@ -111,10 +111,12 @@ CROSS = 4
 EVENT_KINDS = ("pair", "floor", "wall", "partition", "corner", "cell", "stale", "tc_elastic")
 C_PAIR, C_FLOOR, C_WALL, C_PARTITION, C_CORNER, C_CELL, C_STALE, C_TC = range(8)
 
-#: From this many discs on (a state of 3 MB, more than a core's L2 cache), the loop
-#: prefetches the next event's disc (about +15 %
-#: at 60,000 discs, whose state is far larger than the cache; about -3 % at 600,
-#: whose state fits in it): see ``benchmarks/README.md``.
+#: From this many discs on (a state of 2 MB, a core's L2 cache), the loop prefetches
+#: what the coming events will read: the rows of the next two event discs, the
+#: bottom of the queue's climbs, the next event's partner or the cell heads its
+#: crossing brings into reach (together +30-45 % at 60,000 discs, whose state is far
+#: larger than the cache; the first of them alone was -3 % at 600, whose state fits
+#: in it): see ``benchmarks/README.md``.
 PREFETCH_DISCS = 16384
 
 # indices into the float parameter vector ``fp``; the species' masses follow
@@ -310,7 +312,9 @@ def thermal_floor_velocity(rng, temperature, mass):
 @numba.njit(cache=True, _nrt=False, inline="always")
 def _prefetch_event(q, fd, idd, heads, grid):
     """Prefetch what disc ``q``'s pending event will read: its partner's row (a
-    disc--disc contact) or the heads of the cells a crossing brings into reach."""
+    disc--disc contact) and the heads of the cells a crossing brings into reach
+    (for another event, of the disc's own row of cells, the middle of the block a
+    disc--disc contact rescans)."""
     kind = idd[q, EV_KIND]
     partner = idd[q, EV_PARTNER]
     j = select(kind == PAIR, partner, q)

@@ -9,8 +9,9 @@ calls it as a notebook would::
 
 Observables are sampled on the uniform grid ``t_k = k * sample_interval``
 (``t_0 = 0`` is the initial state).  Sampling never changes the trajectory
-(flights are lazy), and a checkpoint holds every engine array bit for bit, so a
-run stopped and resumed gives exactly the trajectory of the uninterrupted run.
+(flights are lazy), and a checkpoint holds all of the engine's state (in its saved
+form, :mod:`granular_clock.md.state`), so a run stopped and resumed gives exactly
+the trajectory of the uninterrupted run.
 """
 
 from __future__ import annotations

@@ -24,6 +24,7 @@ from granular_clock.md.initial import maxwell_velocities, place_discs
 from granular_clock.md.rng import seed_state
 from granular_clock.md.state import (
     DYNAMIC_ARRAYS,
+    check_cell_lists,
     empty_state,
     running_state,
     saved_shapes,
@@ -204,21 +205,42 @@ class Simulation:
                     f"expected {np.dtype(dtype)} and {expected[name]}: it belongs to "
                     "another system or another engine version"
                 )
-        out = running_state({name: np.asarray(state[name]) for name in DYNAMIC_ARRAYS})
-        saved_mass = np.asarray(state["fdisc"])[:, layout.FDISC_NAMES.index("mass")]
+        saved = {name: np.asarray(state[name]) for name in DYNAMIC_ARRAYS}
+        column = layout.FDISC_NAMES.index
         if (
-            not np.array_equal(out["fdisc"][:, layout.RADIUS], self.radius)
-            or not np.array_equal(out["idisc"][:, layout.SPECIES], self.species)
-            or not np.array_equal(saved_mass, self.mass)
+            not np.array_equal(saved["fdisc"][:, column("radius")], self.radius)
+            or not np.array_equal(saved["fdisc"][:, column("mass")], self.mass)
+            or not np.array_equal(saved["idisc"][:, layout.IDISC_NAMES.index("species")],
+                                  self.species)
         ):
             raise FileFormatError("saved state holds other discs than the configuration")
-        return out
+        problem = check_cell_lists(saved, self._level_cells(saved["idisc"]))
+        if problem is not None:
+            raise FileFormatError(f"saved state is not usable: {problem}")
+        return running_state(saved)
+
+    def _level_cells(self, idisc: np.ndarray) -> np.ndarray:
+        """Index in ``heads`` of the cell each disc of a saved ``idisc`` table
+        belongs in (``cells.level_cell`` for every disc; -1 if its cell is off
+        the grid)."""
+        col = layout.IDISC_NAMES.index
+        cx = idisc[:, col("cx")]
+        cy = idisc[:, col("cy")]
+        s = np.clip(idisc[:, col("species")], 0, self.n_species - 1)
+        m = self.levels["level_mult"][s]
+        cell = self.levels["level_off"][s] + (cy // m) * self.levels["level_nx"][s] + cx // m
+        inside = (cx >= 0) & (cx < self.levels["nx"]) & (cy >= 0) & (cy < self.levels["ny"])
+        return np.where(inside, cell, -1)
 
     def disc(self, name: str) -> np.ndarray:
         """View of one per-disc column of the state (``"x"``, ``"counter"``, ...;
-        names in :mod:`granular_clock.md.layout`), shape [N]."""
+        names in :mod:`granular_clock.md.layout`), shape [N]; ``"mass"`` is a
+        read-only copy (masses are the species')."""
         if name == "mass":
-            return self.mass  # (the species', not stored per disc)
+            # the species' (the engine keeps no per-disc mass): a read-only copy
+            mass = self.mass.copy()
+            mass.flags.writeable = False
+            return mass
         if name in layout.FDISC_NAMES:
             return self.state["fdisc"][:, layout.FDISC_COLUMNS[layout.FDISC_NAMES.index(name)]]
         if name in layout.IDISC_NAMES:

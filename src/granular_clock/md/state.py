@@ -1,7 +1,8 @@
 """Engine state: the arrays it is made of, how they are allocated, saved and
 checked.
 
-Dynamic arrays (saved in checkpoints, bit for bit):
+Dynamic arrays, in their saved form (checkpoints; the engine goes on bit for bit
+from them):
 
 - ``fdisc`` float64 ``[N, NF]`` and ``idisc`` int64 ``[N, NI]``: per-disc data,
   columns named in :mod:`granular_clock.md.layout` (``FDISC_NAMES``,
@@ -15,9 +16,11 @@ Dynamic arrays (saved in checkpoints, bit for bit):
 
 In memory the per-disc data are packed instead (:mod:`granular_clock.md.layout`):
 the running state's ``fdisc`` and ``idisc`` are float64 and int32 views of one
-cache-aligned buffer, and ``tree`` and ``tree_t`` strided
-views of one buffer of (time, disc) pairs (:func:`interleaved_tree`).  :func:`saved_state` and
-:func:`running_state` convert between the two forms.
+cache-aligned buffer (masses are the species', counters 32-bit), and ``tree``
+and ``tree_t`` strided views of one buffer of (time, disc) pairs
+(:func:`interleaved_tree`).  :func:`saved_state` and :func:`running_state`
+convert between the two forms; :func:`check_cell_lists` checks a saved state's
+links before the engine follows them.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from granular_clock.md.engine import EVENT_KINDS
 from granular_clock.md.layout import (
     FDISC_COLUMNS,
     IDISC_COLUMNS,
+    IDISC_NAMES,
     NF,
     NI,
     NXT,
@@ -116,10 +120,40 @@ def empty_state(n: int, n_cells: int) -> dict[str, np.ndarray]:
 
 def saved_shapes(n: int, n_cells: int) -> dict[str, tuple[int, ...]]:
     """Shape of each array of a saved state."""
-    shapes = {k: v.shape for k, v in empty_state(n, n_cells).items()}
-    shapes["fdisc"] = (n, NF)
-    shapes["idisc"] = (n, NI)
-    return shapes
+    size = new_tree(n)[0].shape[0]
+    return {"fdisc": (n, NF), "idisc": (n, NI), "heads": (n_cells,), "tree": (size,),
+            "tree_t": (size,), "rng": (4,), "counts": (len(EVENT_KINDS),), "clock": (1,)}
+
+
+def check_cell_lists(saved: dict[str, np.ndarray], level_cell: np.ndarray) -> str | None:
+    """What is wrong with the cell lists of a saved state, or ``None``.
+
+    ``level_cell[i]``: the index in ``heads`` of the cell disc ``i`` must be
+    listed in.  Every disc must be reached exactly once from the heads, in its
+    own cell, with consistent back links, and every disc index must fit in the
+    engine's 32 bits: the engine follows the links without checking them.
+    """
+    heads = np.asarray(saved["heads"])
+    idisc = np.asarray(saved["idisc"])
+    n = idisc.shape[0]
+    nxt = idisc[:, IDISC_NAMES.index("nxt")]
+    prv = idisc[:, IDISC_NAMES.index("prv")]
+    for name, arr in (("heads", heads), ("nxt", nxt), ("prv", prv)):
+        if arr.size and (arr.min() < -1 or arr.max() >= n):
+            return f"cell links {name!r} point outside the discs 0..{n - 1}"
+    if n >= 2**31:
+        return "more discs than the engine's 32-bit indices can hold"
+    seen = np.zeros(n, dtype=bool)
+    for cell in np.flatnonzero(heads >= 0):
+        j, before = int(heads[cell]), -1
+        while j >= 0:
+            if seen[j] or prv[j] != before or level_cell[j] != cell:
+                return f"cell list of cell {cell} is inconsistent at disc {j}"
+            seen[j] = True
+            before, j = j, int(nxt[j])
+    if not seen.all():
+        return f"{int(n - seen.sum())} discs are in no cell list"
+    return None
 
 
 def saved_state(running: dict[str, np.ndarray], mass: np.ndarray) -> dict[str, np.ndarray]:
@@ -145,8 +179,9 @@ def running_state(saved: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
             fdisc[:, col] = saved["fdisc"][:, k]
     # (counters wrap at 32 bits: see granular_clock.md.layout)
     idisc[:, list(IDISC_COLUMNS)] = saved["idisc"].astype(np.int32)
-    out = {k: aligned_array(saved[k].shape, saved[k].dtype, saved[k]) for k in DYNAMIC_ARRAYS}
+    out = {k: aligned_array(saved[k].shape, saved[k].dtype, saved[k])
+           for k in DYNAMIC_ARRAYS if k not in ("fdisc", "idisc", "tree", "tree_t")}
     out["fdisc"] = fdisc
     out["idisc"] = idisc
     out["tree"], out["tree_t"] = interleaved_tree(saved["tree"], saved["tree_t"])
-    return out
+    return {k: out[k] for k in DYNAMIC_ARRAYS}
