@@ -149,6 +149,15 @@ def cell_remove(i, cell, heads, idd):
     idd[i, PRV] = -1
 
 
+@numba.njit(cache=True, _nrt=False, inline="always")
+def cross_step(direction):
+    """The base-cell step ``(dcx, dcy)`` of a crossing towards ``direction`` (a
+    ``CROSS_*`` code), computed without jumps (the direction is a coin toss)."""
+    dcx = np.int64(direction == CROSS_RIGHT) - np.int64(direction == CROSS_LEFT)
+    dcy = np.int64(direction == CROSS_UP) - np.int64(direction == CROSS_DOWN)
+    return dcx, dcy
+
+
 @numba.njit(cache=True, _nrt=False)
 def crossing_event(x, y, vx, vy, cx, cy, c0, nx, ny, g):
     """Earliest time the centre leaves base cell ``(cx, cy)``; ``(tau, direction)``.

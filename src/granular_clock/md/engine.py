@@ -48,12 +48,9 @@ import numpy as np
 
 from granular_clock.md.branchless import opaque, select
 from granular_clock.md.cells import (
-    CROSS_DOWN,
-    CROSS_LEFT,
-    CROSS_RIGHT,
-    CROSS_UP,
     cell_insert,
     cell_remove,
+    cross_step,
     crossing_event,
     level_cell,
 )
@@ -320,9 +317,10 @@ def _prefetch_event(q, fd, idd, heads, grid):
     j = select(kind == PAIR, partner, q)
     prefetch(fd, j, 0)
     prefetch(fd, j, 8)
-    cross = kind == CROSS
-    dcx = np.int64(cross & (partner == CROSS_RIGHT)) - np.int64(cross & (partner == CROSS_LEFT))
-    dcy = np.int64(cross & (partner == CROSS_UP)) - np.int64(cross & (partner == CROSS_DOWN))
+    dcx, dcy = cross_step(partner)
+    cross = np.int64(kind == CROSS)
+    dcx *= cross
+    dcy *= cross
     cx = idd[q, CX] + dcx
     cy = idd[q, CY] + dcy
     n_species = grid[G_S]
@@ -370,8 +368,10 @@ def run_events(
             return 0
         clock[0] = t
         if far:
-            # the next event is almost always the runner-up's: start loading its row
-            # now (a large state does not fit in cache, and the next disc is anywhere)
+            # A large state does not fit in cache and the coming events' discs are
+            # anywhere: guess them from the top of the queue (the next event is almost
+            # always the runner-up's, r) and start loading the row of the one after
+            # (r2), whose own event then finds it in cache
             r, r2 = tree_runner_ups(tree, tree_t, 3)
             prefetch(fd, r2, 0)
             prefetch(fd, r2, 8)
@@ -485,10 +485,9 @@ def run_events(
             old_cx = idd[i, CX]
             old_cy = idd[i, CY]
             old = level_cell(old_cx, old_cy, s, grid)
-            # (the direction is a coin toss: no jumps)
-            direction = idd[i, EV_PARTNER]
-            idd[i, CX] += np.int64(direction == CROSS_RIGHT) - np.int64(direction == CROSS_LEFT)
-            idd[i, CY] += np.int64(direction == CROSS_UP) - np.int64(direction == CROSS_DOWN)
+            dcx, dcy = cross_step(idd[i, EV_PARTNER])
+            idd[i, CX] += dcx
+            idd[i, CY] += dcy
             new = level_cell(idd[i, CX], idd[i, CY], s, grid)
             if new != old:
                 cell_remove(i, old, heads, idd)
