@@ -146,15 +146,17 @@ def _gather(j, idd, scratch, n):
     Most cells of a gas hold no disc or one, and which is a coin toss: the first
     member is taken without a jump, and the list walked only when there is more.
     """
-    scratch[n] = j
+    # (indices known to be >= 0 are cast to unsigned: numba then skips the
+    # negative-index wrap-around, three instructions on each load's address)
+    scratch[np.uint64(n)] = j
     n += np.int64(j >= 0)
-    nxt = idd[select(j >= 0, j, np.int64(0)), NXT]
+    nxt = idd[np.uint64(select(j >= 0, j, np.int64(0))), NXT]
     if opaque(np.int64(j >= 0) & np.int64(nxt >= 0)) != 0:
         j = nxt
         while j >= 0:
-            scratch[n] = j
+            scratch[np.uint64(n)] = j
             n += 1
-            j = idd[j, NXT]
+            j = idd[np.uint64(j), NXT]
     return n
 
 
@@ -163,18 +165,19 @@ def _check(n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, 
     """Disc ``i``'s earliest contact with the discs ``scratch[:n]`` (``i`` itself
     skipped), merged with the best so far."""
     for q in range(n):
-        j = scratch[q]
+        j = scratch[np.uint64(q)]
         if j != i:
-            dt = t - fd[j, T_LOCAL]
-            dx = xi - (fd[j, X] + fd[j, VX] * dt)
-            dy = yi - (fd[j, Y] + fd[j, VY] * dt - 0.5 * g * dt * dt)
-            dvx = vxi - fd[j, VX]
-            dvy = vyi - (fd[j, VY] - g * dt)
-            tau = pair_contact_time(dx, dy, dvx, dvy, ri + fd[j, RADIUS])
+            u = np.uint64(j)  # (>= 0: no wrap-around, see _gather)
+            dt = t - fd[u, T_LOCAL]
+            dx = xi - (fd[u, X] + fd[u, VX] * dt)
+            dy = yi - (fd[u, Y] + fd[u, VY] * dt - 0.5 * g * dt * dt)
+            dvx = vxi - fd[u, VX]
+            dvy = vyi - (fd[u, VY] - g * dt)
+            tau = pair_contact_time(dx, dy, dvx, dvy, ri + fd[u, RADIUS])
             if tau < pbest:
                 pbest = tau
                 ppartner = j
-                ppcount = idd[j, COUNTER]
+                ppcount = idd[u, COUNTER]
     return pbest, ppartner, ppcount
 
 
@@ -263,7 +266,7 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
             c, stride, count = _strip(cxi, cyi, dcx, dcy, k, nx, ny, row, off)
             n = 0
             for _ in range(count):
-                n = _gather(heads[c], idd, scratch, n)
+                n = _gather(heads[np.uint64(c)], idd, scratch, n)
                 c += stride
             pbest, ppartner, ppcount = _check(
                 n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount)
@@ -276,7 +279,7 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
         n = 0
         for ly in range(ly0, ly1 + 1):
             for lx in range(lx0, lx1 + 1):
-                n = _gather(heads[off + ly * row + lx], idd, scratch, n)
+                n = _gather(heads[np.uint64(off + ly * row + lx)], idd, scratch, n)
         pbest, ppartner, ppcount = _check(
             n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount)
     fd[i, PAIR_T] = t + pbest
