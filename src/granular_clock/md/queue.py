@@ -48,10 +48,12 @@ def _winner(tree, tree_t, node):
     """The disc with the earliest time among ``node``'s four children (the
     leftmost on equal times) and that time."""
     c = 4 * node - 2
-    t0 = tree_t[c]
-    t1 = tree_t[c + 1]
-    t2 = tree_t[c + 2]
-    t3 = tree_t[c + 3]
+    # (an unsigned index skips numba's negative-index wrap-around on each load)
+    u = np.uint64(c)
+    t0 = tree_t[u]
+    t1 = tree_t[u + np.uint64(1)]
+    t2 = tree_t[u + np.uint64(2)]
+    t3 = tree_t[u + np.uint64(3)]
     # which child wins is unpredictable: pick it by arithmetic on the comparisons,
     # which compiles without branches (written as selects, LLVM makes some of
     # them jumps, and then a level costs two mispredictions more often than not)
@@ -62,7 +64,7 @@ def _winner(tree, tree_t, node):
     ta = t0 if l01 else t1
     tb = t2 if l23 else t3
     lab = ta <= tb
-    return tree[b + np.int64(lab) * (a - b)], (ta if lab else tb)
+    return tree[np.uint64(b + np.int64(lab) * (a - b))], (ta if lab else tb)
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -87,14 +89,15 @@ def tree_update(tree, tree_t, i, t_i):
     winner is another, unchanged disc: nothing above it changes.
     """
     node = (tree.shape[0] + 2) // 4 + i
-    tree_t[node] = t_i
+    tree_t[np.uint64(node)] = t_i
     while node > 1:
         node = (node + 2) >> 2
         w, wt = _winner(tree, tree_t, node)
-        if w == tree[node] and w != i:
+        u = np.uint64(node)
+        if w == tree[u] and w != i:
             return
-        tree[node] = w
-        tree_t[node] = wt
+        tree[u] = w
+        tree_t[u] = wt
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
