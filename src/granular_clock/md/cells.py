@@ -21,7 +21,7 @@ import numba
 import numpy as np
 
 from granular_clock.md.branchless import select
-from granular_clock.md.layout import G_HEADER, G_S, NXT, PRV
+from granular_clock.md.layout import G_HEADER, G_NX, G_NY, G_S, NXT, PRV
 
 INF = math.inf
 
@@ -110,16 +110,32 @@ def pack_grid(levels: dict) -> np.ndarray:
     return np.concatenate([np.asarray(p, dtype=np.int64) for p in parts])
 
 
+@numba.njit(cache=True, _nrt=False, inline="always")
+def level_shape(grid, s, u):
+    """Level ``u`` as seen by a disc of species ``s``: ``(m, row, off, k)``, the
+    level's cell multiplier, its cells a row, the index of its first cell in
+    ``heads``, and the reach ``reach_k[s, u]`` in base cells."""
+    n_species = grid[G_S]
+    return (grid[G_HEADER + u], grid[G_HEADER + n_species + u],
+            grid[G_HEADER + 3 * n_species + u], grid[G_HEADER + 4 * n_species + s * n_species + u])
+
+
 @numba.njit(cache=True, _nrt=False)
 def level_cell(cx, cy, s, grid):
     """Index in ``heads`` of the level-``s`` cell holding base cell ``(cx, cy)``."""
-    n_species = grid[G_S]
-    m = grid[G_HEADER + s]
-    row = grid[G_HEADER + n_species + s]
-    off = grid[G_HEADER + 3 * n_species + s]
+    m, row, off, _ = level_shape(grid, s, s)
     if m == 1:
         return off + cy * row + cx
     return off + (cy // m) * row + cx // m
+
+
+@numba.njit(cache=True, _nrt=False)
+def level_cells(cx, cy, species, grid, out):
+    """:func:`level_cell` of every disc into ``out``; -1 for a base cell off the
+    grid (``cx``, ``cy``, ``species`` arrays of one length, species valid)."""
+    for i in range(cx.shape[0]):
+        inside = (cx[i] >= 0) & (cx[i] < grid[G_NX]) & (cy[i] >= 0) & (cy[i] < grid[G_NY])
+        out[i] = level_cell(cx[i], cy[i], species[i], grid) if inside else -1
 
 
 @numba.njit(cache=True, _nrt=False)

@@ -53,6 +53,7 @@ from granular_clock.md.cells import (
     cross_step,
     crossing_event,
     level_cell,
+    level_shape,
 )
 from granular_clock.md.flight import advance, position_at
 from granular_clock.md.layout import (
@@ -63,7 +64,6 @@ from granular_clock.md.layout import (
     EV_PARTNER,
     EV_PCOUNT,
     EV_T,
-    G_HEADER,
     G_NX,
     G_NY,
     G_S,
@@ -248,10 +248,7 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
     dcx = cxi - old_cx
     dcy = cyi - old_cy
     for u in range(n_species):
-        k = grid[G_HEADER + 4 * n_species + s * n_species + u]
-        m = grid[G_HEADER + u]
-        row = grid[G_HEADER + n_species + u]
-        off = grid[G_HEADER + 3 * n_species + u]
+        m, row, off, k = level_shape(grid, s, u)
         lx0 = max(cxi - k, 0)
         lx1 = min(cxi + k, nx - 1)
         ly0 = max(cyi - k, 0)
@@ -326,14 +323,11 @@ def _prefetch_event(q, fd, idd, heads, grid):
     dcy *= cross
     cx = idd[q, CX] + dcx
     cy = idd[q, CY] + dcy
-    n_species = grid[G_S]
     s = idd[q, SPECIES]
-    for u in range(n_species):
-        if grid[G_HEADER + u] != 1:
+    for u in range(grid[G_S]):
+        m, row, off, k = level_shape(grid, s, u)
+        if m != 1:
             continue
-        k = grid[G_HEADER + 4 * n_species + s * n_species + u]
-        row = grid[G_HEADER + n_species + u]
-        off = grid[G_HEADER + 3 * n_species + u]
         c, stride, count = _strip(cx, cy, dcx, dcy, k, grid[G_NX], grid[G_NY], row, off)
         for _ in range(count):
             prefetch_1d(heads, c)

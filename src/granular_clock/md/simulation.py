@@ -19,7 +19,7 @@ import numpy as np
 from granular_clock.config import SimulationConfig
 from granular_clock.errors import FileFormatError
 from granular_clock.md import engine, layout
-from granular_clock.md.cells import build_levels, pack_grid
+from granular_clock.md.cells import build_levels, level_cells, pack_grid
 from granular_clock.md.initial import maxwell_velocities, place_discs
 from granular_clock.md.rng import seed_state
 from granular_clock.md.state import (
@@ -224,13 +224,11 @@ class Simulation:
         belongs in (``cells.level_cell`` for every disc; -1 if its cell is off
         the grid)."""
         col = layout.IDISC_NAMES.index
-        cx = idisc[:, col("cx")]
-        cy = idisc[:, col("cy")]
-        s = np.clip(idisc[:, col("species")], 0, self.n_species - 1)
-        m = self.levels["level_mult"][s]
-        cell = self.levels["level_off"][s] + (cy // m) * self.levels["level_nx"][s] + cx // m
-        inside = (cx >= 0) & (cx < self.levels["nx"]) & (cy >= 0) & (cy < self.levels["ny"])
-        return np.where(inside, cell, -1)
+        species = np.clip(idisc[:, col("species")], 0, self.n_species - 1)
+        out = np.empty(idisc.shape[0], dtype=np.int64)
+        level_cells(np.ascontiguousarray(idisc[:, col("cx")]),
+                    np.ascontiguousarray(idisc[:, col("cy")]), species, self.grid, out)
+        return out
 
     def disc(self, name: str) -> np.ndarray:
         """View of one per-disc column of the state (``"x"``, ``"counter"``, ...;
