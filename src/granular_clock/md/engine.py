@@ -139,6 +139,23 @@ def _strip(cx, cy, dcx, dcy, k, nx, ny, row, off):
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
+def _block(cx, cy, k, m, nx, ny):
+    """The level cells ``lx0..lx1``, ``ly0..ly1`` (a level of ``m`` base cells a
+    cell) that cover the base cells within ``k`` of ``(cx, cy)``, clipped to the
+    grid."""
+    lx0 = max(cx - k, 0)
+    lx1 = min(cx + k, nx - 1)
+    ly0 = max(cy - k, 0)
+    ly1 = min(cy + k, ny - 1)
+    if m > 1:  # (an integer division costs tens of cycles: skip it at m = 1)
+        lx0 //= m
+        lx1 //= m
+        ly0 //= m
+        ly1 //= m
+    return lx0, lx1, ly0, ly1
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
 def _gather(j, idd, scratch, n):
     """Append the discs of the cell list starting at ``j`` to ``scratch[n:]``;
     returns the new count.
@@ -249,10 +266,6 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
     dcy = cyi - old_cy
     for u in range(n_species):
         m, row, off, k = level_shape(grid, s, u)
-        lx0 = max(cxi - k, 0)
-        lx1 = min(cxi + k, nx - 1)
-        ly0 = max(cyi - k, 0)
-        ly1 = min(cyi + k, ny - 1)
         # Only levels at base resolution are scanned incrementally: there "in reach"
         # is the same relation seen from either disc, so a disc that comes into
         # reach is always scanned by the one that moved.  A coarse level cell may
@@ -268,11 +281,7 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
             pbest, ppartner, ppcount = _check(
                 n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, ppcount)
             continue
-        if m > 1:  # (an integer division costs tens of cycles: skip it at m = 1)
-            lx0 //= m
-            lx1 //= m
-            ly0 //= m
-            ly1 //= m
+        lx0, lx1, ly0, ly1 = _block(cxi, cyi, k, m, nx, ny)
         n = 0
         for ly in range(ly0, ly1 + 1):
             for lx in range(lx0, lx1 + 1):
@@ -334,6 +343,23 @@ def _prefetch_event(q, fd, idd, heads, grid):
             c += stride
 
 
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _prefetch_block(q, fd, idd, heads, grid):
+    """Prefetch the rows of the first members of the cells that a full scan of disc
+    ``q`` reads (for the partner of a collision: its scan comes after the other
+    disc's, so the rows have that long to arrive)."""
+    cx = idd[q, CX]
+    cy = idd[q, CY]
+    s = idd[q, SPECIES]
+    for u in range(grid[G_S]):
+        m, row, off, k = level_shape(grid, s, u)
+        lx0, lx1, ly0, ly1 = _block(cx, cy, k, m, grid[G_NX], grid[G_NY])
+        for ly in range(ly0, ly1 + 1):
+            for lx in range(lx0, lx1 + 1):
+                h = heads[np.uint64(off + ly * row + lx)]
+                prefetch(fd, select(h >= 0, h, q), 0)
+
+
 @numba.njit(cache=True, _nrt=False)
 def run_events(
     t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid, scratch
@@ -393,6 +419,11 @@ def run_events(
                 predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
                 tree_update(tree, tree_t, i, fd[i, EV_T])
                 continue
+            if far:
+                # j rescans its whole block after i: start loading its cells' first
+                # members now (+5 % at 60,000 discs; doing the same for i, whose scan
+                # comes at once, changes nothing)
+                _prefetch_block(j, fd, idd, heads, grid)
             advance(fd, i, t, g)
             advance(fd, j, t, g)
             dx = fd[i, X] - fd[j, X]
