@@ -344,6 +344,15 @@ def _prefetch_event(q, fd, idd, heads, grid):
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
+def _prefetch_deferred(q, fd, idd, heads, grid):
+    """:func:`_prefetch_event` of disc ``q`` if ``q >= 0`` (one put off to the end
+    of an event); returns -1, nothing left to do."""
+    if q >= 0:
+        _prefetch_event(q, fd, idd, heads, grid)
+    return -1
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
 def _prefetch_block(q, fd, idd, heads, grid):
     """Prefetch the rows of the first members of the cells that a full scan of disc
     ``q`` reads (for the partner of a collision: its scan comes after the other
@@ -380,6 +389,8 @@ def run_events(
     T_G = fp[P_TG]
     v_min = fp[P_VMIN]
     far = fd.shape[0] >= PREFETCH_DISCS
+    asked = -1
+    deferred = -1
     tree_base = (tree.shape[0] + 2) // 4
     while True:
         if counts[C_PAIR] >= max_pairs:
@@ -407,9 +418,20 @@ def run_events(
                 prefetch_1d(tree_t, node_r)
                 node = (node + 2) >> 2
                 node_r = (node_r + 2) >> 2
-            # The next disc's row was asked for one event ago: start loading what its
-            # event will read, the partner's row or the cells coming into reach
-            _prefetch_event(select(r >= 0, r, i), fd, idd, heads, grid)
+            # If the next disc's row was asked for one event ago (as r2, right three
+            # times in four), start loading what its event will read, the partner's
+            # row or the cells coming into reach.  Otherwise reading the row now would
+            # wait for it: ask for it, and do the rest once this event is done (the
+            # new event the disc here gets is often the one after next, which the
+            # tree cannot show yet; +6 % at 60,000 discs, 7 of 8 paired rounds)
+            q = select(r >= 0, r, i)
+            if q == asked:
+                _prefetch_event(q, fd, idd, heads, grid)
+            else:
+                prefetch(fd, q, 0)
+                prefetch(fd, q, 8)
+                deferred = q
+            asked = r2
         kind = idd[i, EV_KIND]
         if kind == PAIR:
             j = idd[i, EV_PARTNER]
@@ -418,6 +440,7 @@ def run_events(
                 advance(fd, i, t, g)
                 predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
                 tree_update(tree, tree_t, i, fd[i, EV_T])
+                deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
                 continue
             if far:
                 # j rescans its whole block after i: start loading its cells' first
@@ -459,6 +482,7 @@ def run_events(
             tree_update(tree, tree_t, i, fd[i, EV_T])
             predict(j, t, -1, -1, fd, idd, heads, fp, grid, scratch)
             tree_update(tree, tree_t, j, fd[j, EV_T])
+            deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
             continue
         advance(fd, i, t, g)
         old_cx = -1
@@ -526,6 +550,7 @@ def run_events(
                 cell_insert(i, new, heads, idd)
         predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch)
         tree_update(tree, tree_t, i, fd[i, EV_T])
+        deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
 
 
 @numba.njit(cache=True, _nrt=False)
