@@ -16,6 +16,10 @@ Usage::
     python benchmarks/engine.py --sizes 600 --collisions 20000000
     python benchmarks/engine.py --json
 
+It also prints the latency of a random walk over 1, 8 and 64 MB before and after
+the runs: how much of the shared L3 the VM has at the time, which moves the
+60,000-disc figure by tens of percent (see ``memory_latency_ns``).
+
 Not a test: it prints figures and asserts nothing.
 """
 
@@ -136,6 +140,41 @@ def _seconds_per_progress_call(config: SimulationConfig) -> float:
     return per_call
 
 
+def memory_latency_ns(sizes_mb=(1, 8, 64), steps: int = 2_000_000) -> dict[str, float]:
+    """Nanoseconds per dependent load of a random walk over arrays of the given
+    sizes (one 8-byte link a 64-byte line, on huge pages like the engine's large
+    arrays).
+
+    A reading of the host's state, printed with the rates: the 60,000-disc
+    state is about 12 MB, and what the VM gets of the shared L3 changes with
+    the neighbours' load (8 MB: about 60 ns on a quiet host, over 120 ns on a
+    busy one, when most of those loads go to memory).
+    """
+    import numba
+    import numpy as np
+
+    from granular_clock.md.state import aligned_array
+
+    @numba.njit
+    def walk(links, steps):
+        j = 0
+        for _ in range(steps):
+            j = links[j]
+        return j
+
+    out = {}
+    for mb in sizes_mb:
+        lines = mb * (1 << 20) // 64
+        order = np.random.default_rng(0).permutation(lines)
+        links = aligned_array(lines * 8, np.int64)
+        links[order * 8] = np.roll(order, -1) * 8
+        walk(links, lines)  # (touches every line once: page faults, TLB)
+        start = time.perf_counter()
+        walk(links, steps)
+        out[f"{mb}MB"] = 1e9 * (time.perf_counter() - start) / steps
+    return out
+
+
 def startup_seconds() -> float:
     """Wall time of a second, cached CLI run of a tiny simulation."""
     cmd = [sys.executable, "-m", "granular_clock.cli", "simulate", "--duration", "0.01",
@@ -157,14 +196,20 @@ def main() -> None:
                         help="skip the sampling/checkpoint/progress overhead measurement")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
+    latency_before = memory_latency_ns()
     rows = [measure(n, int(args.collisions)) for n in sizes]
+    latency_after = memory_latency_ns()
     startup = startup_seconds()
     costs = None if args.no_overhead else overhead(int(args.collisions))
     if args.json:
-        print(json.dumps({"runs": rows, "cli_startup_seconds": startup, "overhead": costs},
-                         indent=2))
+        print(json.dumps({"runs": rows, "cli_startup_seconds": startup, "overhead": costs,
+                          "memory_latency_ns": {"before": latency_before,
+                                                "after": latency_after}}, indent=2))
         return
     base = rows[0]["collisions_per_second"]
+    probe = ", ".join(f"{k} {latency_before[k]:.0f} / {latency_after[k]:.0f} ns"
+                      for k in latency_before)
+    print(f"host memory, ns a dependent load before / after the runs: {probe}")
     for row in rows:
         kinds = ", ".join(f"{k} {v:,.0f}/s" for k, v in row["events_per_second_by_kind"].items())
         print(f"N = {row['n_discs']:>6}: {row['collisions_per_second']:>11,.0f} collisions/s "
