@@ -58,3 +58,10 @@ def set_discs(sim: Simulation, x, y, vx, vy, t: float = 0.0) -> None:
     sim.set_discs(x, y, vx, vy, t)
 
 
+
+
+def python_version(kernel):
+    """The pure-Python function behind a numba kernel (``kernel.py_func``), or the
+    kernel itself when numba's compiler is off (``NUMBA_DISABLE_JIT=1``): the tests
+    of the kernels' Python path then run in both settings."""
+    return getattr(kernel, "py_func", kernel)

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from md_helpers import python_version
 from scipy.optimize import brentq
 
 from granular_clock.md.cells import CROSS_DOWN, CROSS_LEFT, CROSS_RIGHT, CROSS_UP, crossing_event
@@ -61,7 +62,7 @@ def test_pair_contact_time_matches_brute_force_root():
         # |dr + dv t| is smallest at t* = -dr.dv/|dv|^2: the contact, if any, is before
         t_star = -(dx * dvx + dy * dvy) / (dvx**2 + dvy**2)
         expected = first_entry(f, t_star) if t_star > 0 else math.inf
-        got = pair_contact_time.py_func(dx, dy, dvx, dvy, sigma)
+        got = python_version(pair_contact_time)(dx, dy, dvx, dvy, sigma)
         if math.isinf(expected):
             assert math.isinf(got)
         else:
@@ -73,10 +74,10 @@ def test_pair_contact_time_matches_brute_force_root():
 def test_pair_overlapping_by_round_off_collides_now_only_if_approaching():
     sigma = 1.0
     dx = sigma * (1 - 1e-13)
-    assert pair_contact_time.py_func(dx, 0.0, -1.0, 0.3, sigma) == 0.0
-    assert math.isinf(pair_contact_time.py_func(dx, 0.0, +1.0, 0.3, sigma))
+    assert python_version(pair_contact_time)(dx, 0.0, -1.0, 0.3, sigma) == 0.0
+    assert math.isinf(python_version(pair_contact_time)(dx, 0.0, +1.0, 0.3, sigma))
     # exactly touching and grazing-separating: no event in the past or now
-    assert math.isinf(pair_contact_time.py_func(sigma, 0.0, 0.0, 1.0, sigma))
+    assert math.isinf(python_version(pair_contact_time)(sigma, 0.0, 0.0, 1.0, sigma))
 
 
 @pytest.mark.parametrize("alpha", [1.0, 0.9, 0.5])
@@ -92,7 +93,7 @@ def test_collision_rule_conserves_momentum_and_restitutes_normal_velocity(alpha,
         vt = -(vx[0] - vx[1]) * ey + (vy[0] - vy[1]) * ex
         p = (mass @ vx, mass @ vy)
         kinetic = 0.5 * mass @ (vx**2 + vy**2)
-        collide_pair.py_func(vx, vy, mass, 0, 1, ex, ey, alpha)
+        python_version(collide_pair)(vx, vy, mass, 0, 1, ex, ey, alpha)
         vn_after = (vx[0] - vx[1]) * ex + (vy[0] - vy[1]) * ey
         vt_after = -(vx[0] - vx[1]) * ey + (vy[0] - vy[1]) * ex
         assert (mass @ vx, mass @ vy) == pytest.approx(p, abs=1e-12)
@@ -135,7 +136,7 @@ def test_corner_event_matches_fine_scan_of_the_quartic():
             return (x + vx * t) ** 2 + (y + vy * t - 0.5 * g * t * t) ** 2 - r * r
 
         expected = first_entry(f, tau_max, n_grid=200001)
-        got = corner_event.py_func(x, y, vx, vy, r, 0.0, 0.0, g, tau_max)
+        got = python_version(corner_event)(x, y, vx, vy, r, 0.0, 0.0, g, tau_max)
         if math.isinf(expected):
             misses += 1
             # a root the scan missed would be a contact of depth below the grid's
@@ -150,16 +151,15 @@ def test_corner_event_matches_fine_scan_of_the_quartic():
 
 
 def test_corner_event_respects_tau_max_and_round_off_overlap():
+    corner = python_version(corner_event)
     # falling straight onto the corner from height 3, radius 1: contact at y = 1
     tau = math.sqrt(2 * 2.0)
-    assert corner_event.py_func(0.0, 3.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 10.0) == (
-        pytest.approx(tau, abs=TOL)
-    )
-    assert math.isinf(corner_event.py_func(0.0, 3.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, tau - 1e-3))
+    assert corner(0.0, 3.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 10.0) == pytest.approx(tau, abs=TOL)
+    assert math.isinf(corner(0.0, 3.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, tau - 1e-3))
     # overlapping by round-off: approaching collides now, separating is left alone
     y = 1.0 - 1e-13
-    assert corner_event.py_func(0.0, y, 0.0, -0.5, 1.0, 0.0, 0.0, 1.0, 10.0) == 0.0
-    assert corner_event.py_func(0.0, y, 0.0, 0.5, 1.0, 0.0, 0.0, 1.0, 10.0) > 0.5
+    assert corner(0.0, y, 0.0, -0.5, 1.0, 0.0, 0.0, 1.0, 10.0) == 0.0
+    assert corner(0.0, y, 0.0, 0.5, 1.0, 0.0, 0.0, 1.0, 10.0) > 0.5
 
 
 # -- flat walls ----------------------------------------------------------------------------
@@ -175,7 +175,7 @@ def test_flat_wall_event_matches_brute_force():
         if abs(x - W / 2) < r and y < wall_h + r:
             continue  # on the partition: not a valid state
         vx, vy = rng.normal(size=2) * 4
-        tau, code = flat_wall_event.py_func(x, y, vx, vy, r, W, H, wall_h, g)
+        tau, code = python_version(flat_wall_event)(x, y, vx, vy, r, W, H, wall_h, g)
 
         def height(t, y=y, vy=vy, g=g):
             return y + vy * t - 0.5 * g * t * t
@@ -217,7 +217,7 @@ def test_crossing_event_matches_brute_force():
         y = (cy + rng.random()) * c0
         vx, vy = rng.normal(size=2) * 3
         g = rng.choice([0.0, 1.0, 5.0])
-        tau, code = crossing_event.py_func(x, y, vx, vy, cx, cy, c0, nx, ny, g)
+        tau, code = python_version(crossing_event)(x, y, vx, vy, cx, cy, c0, nx, ny, g)
 
         def height(t, y=y, vy=vy, g=g):
             return y + vy * t - 0.5 * g * t * t

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from md_helpers import python_version
 
 from granular_clock.md.queue import new_tree, tree_build, tree_update
 
@@ -40,12 +41,12 @@ def test_the_compiled_and_python_paths_agree():
     compiled = new_tree(n)
     python = new_tree(n)
     tree_build(*compiled, times)
-    tree_build.py_func(*python, times)
+    python_version(tree_build)(*python, times)
     for _ in range(500):
         i = int(rng.integers(n))
         t = float(rng.random())
         tree_update(*compiled, i, t)
-        tree_update.py_func(*python, i, t)
+        python_version(tree_update)(*python, i, t)
         np.testing.assert_array_equal(compiled[0], python[0])
         np.testing.assert_array_equal(compiled[1], python[1])
 
@@ -72,7 +73,7 @@ def test_runner_up_is_the_second_earliest_unless_it_shares_the_winners_subtree(n
         tree_build(tree, tree_t, times)
         first, second = np.argsort(times)[:2] if n > 1 else (0, -1)
         got = tree_runner_ups(tree, tree_t, levels)[0]
-        assert got == tree_runner_ups.py_func(tree, tree_t, levels)[0]
+        assert got == python_version(tree_runner_ups)(tree, tree_t, levels)[0]
         # the winner's and the runner-up's ancestors `levels` levels below the root
         depth = 0
         size = tree.shape[0] - base
@@ -115,7 +116,7 @@ def test_prefetch_changes_no_value():
     a = np.arange(12.0).reshape(6, 2)
     b = np.arange(6.0)
     assert touch(a, b, 4) == 9.0 + 4.0
-    assert touch.py_func(a, b, 4) == 9.0 + 4.0
+    assert python_version(touch)(a, b, 4) == 9.0 + 4.0
 
 
 @pytest.mark.parametrize("n", [3, 16, 700, 12000])
@@ -135,7 +136,7 @@ def test_two_runner_ups_are_the_second_and_third_when_in_other_quarters(n):
         tree_build(tree, tree_t, times)
         first, second, third = np.argsort(times)[:3]
         r1, r2 = tree_runner_ups(tree, tree_t, 3)
-        assert (r1, r2) == tree_runner_ups.py_func(tree, tree_t, 3)
+        assert (r1, r2) == python_version(tree_runner_ups)(tree, tree_t, 3)
         assert r2 != first and (r2 != r1 or r2 == -1)
         if len({first // quarter, second // quarter, third // quarter}) == 3:
             assert (r1, r2) == (second, third)

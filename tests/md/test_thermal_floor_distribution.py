@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from md_helpers import python_version
 from scipy import stats
 
 from granular_clock.md.engine import thermal_floor_velocity
@@ -25,7 +26,7 @@ def draw(temperature: float, mass: float, seed: int) -> tuple[np.ndarray, np.nda
     out = np.empty((N_DRAWS, 2))
     with np.errstate(over="ignore"):
         for k in range(N_DRAWS):
-            out[k] = thermal_floor_velocity.py_func(rng, temperature, mass)
+            out[k] = python_version(thermal_floor_velocity)(rng, temperature, mass)
     return out[:, 0], out[:, 1]
 
 
