@@ -113,7 +113,8 @@ C_PAIR, C_FLOOR, C_WALL, C_PARTITION, C_CORNER, C_CELL, C_STALE, C_TC = range(8)
 #: bottom of the queue's climbs, the next event's partner or the cell heads its
 #: crossing brings into reach (together +30-45 % at 60,000 discs, whose state is far
 #: larger than the cache; the first of them alone was -3 % at 600, whose state fits
-#: in it): see ``benchmarks/README.md``.
+#: in it), and at a collision the partner's cells and climb (+8-10 %): see
+#: ``benchmarks/README.md``.
 PREFETCH_DISCS = 16384
 
 # indices into the float parameter vector ``fp``; the species' masses follow
