@@ -142,8 +142,8 @@ def _seconds_per_progress_call(config: SimulationConfig) -> float:
 
 def memory_latency_ns(sizes_mb=(1, 8, 64), steps: int = 2_000_000) -> dict[str, float]:
     """Nanoseconds per dependent load of a random walk over arrays of the given
-    sizes (one 8-byte link a 64-byte line, on huge pages like the engine's large
-    arrays).
+    sizes (one 8-byte link a 64-byte line; from 2 MiB on, on huge pages like the
+    engine's large arrays).
 
     A reading of the host's state, printed with the rates: the 60,000-disc
     state is about 12 MB, and what the VM gets of the shared L3 changes with

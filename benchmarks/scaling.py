@@ -10,9 +10,11 @@ so that each 60,000-disc chunk is compared with the 600-disc chunks either side
 of it, run under nearly the same host conditions.
 
 It prints each round's rates and ratio, the median ratio, the ratio of the
-summed times (the sustained figure), and the memory-latency probe of
+summed times (the sustained figure: the 60,000-disc chunks' times over the
+rounds' 600-disc times, each the mean of the chunks either side, so the first
+and last 600-disc chunks count half), and the memory-latency probe of
 ``engine.py`` before and after.  Both systems run ``Simulation.advance``, the
-engine call ``granular-clock simulate`` makes (without its sampling, 0.2-0.5 %
+engine call ``granular-clock simulate`` makes (without its sampling, 0.2-0.6 %
 of a run: see ``engine.py``); each starts from the paper's Fig. 1a state and
 first runs ``--warm`` collisions.
 

@@ -424,7 +424,7 @@ def run_events(
             # row or the cells coming into reach.  Otherwise reading the row now would
             # wait for it: ask for it, and do the rest once this event is done (the
             # new event the disc here gets is often the one after next, which the
-            # tree cannot show yet; +6 % at 60,000 discs, 7 of 8 paired rounds)
+            # tree cannot show yet; +6 % at 60,000 discs, 10 of 12 paired rounds)
             q = select(r >= 0, r, i)
             if q == asked:
                 _prefetch_event(q, fd, idd, heads, grid)
