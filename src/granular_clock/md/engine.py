@@ -345,6 +345,15 @@ def _prefetch_event(q, fd, idd, heads, grid):
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
+def _prefetch_climb(tree_t, node):
+    """Prefetch the bottom three levels of the queue's climb from leaf ``node``
+    (above them the tree stays in cache)."""
+    for _ in range(3):
+        prefetch_1d(tree_t, node)
+        node = (node + 2) >> 2
+
+
+@numba.njit(cache=True, _nrt=False, inline="always")
 def _prefetch_deferred(q, fd, idd, heads, grid):
     """:func:`_prefetch_event` of disc ``q`` if ``q >= 0`` (one put off to the end
     of an event); returns -1, nothing left to do."""
@@ -412,13 +421,8 @@ def run_events(
             prefetch(fd, r2, 8)
             # and the bottom of the climbs that will follow this event (i's) and the
             # next one (r's)
-            node = tree_base + i
-            node_r = tree_base + r
-            for _ in range(3):
-                prefetch_1d(tree_t, node)
-                prefetch_1d(tree_t, node_r)
-                node = (node + 2) >> 2
-                node_r = (node_r + 2) >> 2
+            _prefetch_climb(tree_t, tree_base + i)
+            _prefetch_climb(tree_t, tree_base + r)
             # If the next disc's row was asked for one event ago (as r2, right three
             # times in four), start loading what its event will read, the partner's
             # row or the cells coming into reach.  Otherwise reading the row now would
@@ -448,10 +452,7 @@ def run_events(
                 # members now (+5 % at 60,000 discs; doing the same for i, whose scan
                 # comes at once, changes nothing), and the bottom of its climb (+3-5 %)
                 _prefetch_block(j, fd, idd, heads, grid)
-                node = tree_base + j
-                for _ in range(3):
-                    prefetch_1d(tree_t, node)
-                    node = (node + 2) >> 2
+                _prefetch_climb(tree_t, tree_base + j)
             advance(fd, i, t, g)
             advance(fd, j, t, g)
             dx = fd[i, X] - fd[j, X]
