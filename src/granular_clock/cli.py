@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
+import shlex
 import sys
 from collections.abc import Sequence
 
@@ -53,6 +55,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``granular-clock``; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    # the command line as run, recorded in the history of the files it writes
+    words = list(sys.argv[1:] if argv is None else argv)
+    args.command_line = shlex.join(["granular-clock", *words])
     try:
         status = args.handler(args)
     except UserInputError as exc:
@@ -61,6 +66,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("granular-clock: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # the reader went away (`granular-clock info run.h5 | head`): stop quietly,
+        # as a command killed by SIGPIPE would
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 128 + 13
     return int(status or 0)
 
 

@@ -43,6 +43,8 @@ from granular_clock.errors import UserInputError
 #: Initial states understood by :func:`granular_clock.md.initial.initial_state`.
 INITIAL_STATES = ("segregated", "random", "file")
 FLOORS = ("thermal", "elastic")
+#: Largest seed: a signed 64-bit integer, as stored in the run file's attributes.
+SEED_MAX = 2**63 - 1
 
 
 @dataclass(frozen=True)
@@ -208,8 +210,11 @@ class SimulationConfig:
             )
         if self.initial_velocity_temperature is not None:
             self._positive("initial_velocity_temperature")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise UserInputError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if (isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0
+                or self.seed > SEED_MAX):
+            raise UserInputError(
+                f"seed must be an integer in [0, 2**63 - 1 = {SEED_MAX}], got {self.seed!r}"
+            )
         if self.duration is not None:
             self._positive("duration")
         if self.collisions is not None and (
@@ -310,7 +315,12 @@ class SimulationConfig:
             )
         kwargs = dict(data)
         if "species" in kwargs:
-            kwargs["species"] = tuple(_species_from_mapping(s) for s in kwargs["species"])
+            species = kwargs["species"]
+            if not isinstance(species, list | tuple):
+                raise UserInputError(
+                    f"species must be a list of tables ([[species]] in TOML), got {species!r}"
+                )
+            kwargs["species"] = tuple(_species_from_mapping(s) for s in species)
         try:
             return cls(**kwargs)
         except TypeError as exc:  # pragma: no cover - defensive
@@ -323,14 +333,7 @@ class SimulationConfig:
     @classmethod
     def from_toml(cls, path: str | Path) -> SimulationConfig:
         """Load a TOML file (see the module docstring for its layout)."""
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except FileNotFoundError as exc:
-            raise UserInputError(f"config file {str(path)!r} does not exist") from exc
-        except tomllib.TOMLDecodeError as exc:
-            raise UserInputError(f"config file {str(path)!r} is not valid TOML: {exc}") from exc
-        return cls.from_dict(data)
+        return cls.from_dict(read_toml(path))
 
     def to_toml(self) -> str:
         """TOML text that :meth:`from_toml` reads back to an equal config."""
@@ -344,6 +347,38 @@ class SimulationConfig:
             lines.append("[[species]]")
             lines.extend(f"{k} = {_toml_value(v)}" for k, v in s.items())
         return "\n".join(lines) + "\n"
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The table of a TOML configuration file, with the stop-criteria rule applied:
+    a file that gives ``collisions`` but no ``duration`` means no duration limit
+    (the default ``duration`` applies only when neither is given).
+
+    Raises
+    ------
+    UserInputError
+        The file is missing, a folder, unreadable, not UTF-8 or not valid TOML.
+    """
+    path = Path(path)
+    what = f"config file {str(path)!r}"
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError as exc:
+        raise UserInputError(f"{what} does not exist") from exc
+    except IsADirectoryError as exc:
+        raise UserInputError(f"{what} is a folder, not a TOML file") from exc
+    except UnicodeDecodeError as exc:
+        raise UserInputError(f"{what} is not UTF-8 text (byte {exc.start}): not a TOML file") \
+            from exc
+    except OSError as exc:
+        raise UserInputError(f"{what} cannot be read: {exc.strerror or exc}") from exc
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise UserInputError(f"{what} is not valid TOML: {exc}") from exc
+    if "collisions" in data and "duration" not in data:
+        data["duration"] = None
+    return data
 
 
 def _toml_value(value: Any) -> str:

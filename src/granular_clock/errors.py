@@ -13,3 +13,8 @@ class UserInputError(ValueError):
 
 class FileFormatError(UserInputError):
     """A file that is missing, corrupt, or not one of ours."""
+
+
+class OutputError(UserInputError):
+    """An output that cannot be written (a full disk, a file system gone read-only):
+    one clear line and exit status 2; what was written before is kept."""

@@ -42,6 +42,7 @@ import dataclasses
 import json
 import math
 import sys
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -51,7 +52,7 @@ from typing import Any
 import numpy as np
 
 from granular_clock.config import SimulationConfig, Species
-from granular_clock.errors import FileFormatError, UserInputError
+from granular_clock.errors import UserInputError
 
 #: Names of the figure files :func:`reproduce` writes (without the animation).
 FIGURE_FILES = (
@@ -261,26 +262,12 @@ def _same_run(a: SimulationConfig, b: SimulationConfig) -> bool:
 
 
 def run_state(path: Path, config: SimulationConfig) -> str:
-    """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file.
+    """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file
+    (:func:`granular_clock.md.run.file_state`): a file of another configuration is
+    refused (:class:`UserInputError`), never overwritten."""
+    from granular_clock.md.run import file_state
 
-    A file of another configuration is refused (:class:`UserInputError`), never
-    overwritten.
-    """
-    if not path.exists():
-        return "missing"
-    from granular_clock.io import read_root_attrs, read_run
-
-    try:
-        attrs = read_root_attrs(path)
-    except (FileFormatError, OSError):
-        return "missing"  # a torn file of a killed first write: start again
-    saved = read_run(path).config
-    if not _same_run(saved, config):
-        raise UserInputError(
-            f"{str(path)!r} holds a run of another configuration than this plan; "
-            "remove it or use another output folder"
-        )
-    return "complete" if bool(attrs.get("complete")) else "checkpoint"
+    return file_state(path, config)
 
 
 def run_single(task: Mapping[str, Any], progress: Any = None) -> dict[str, Any]:
@@ -301,15 +288,12 @@ def run_single(task: Mapping[str, Any], progress: Any = None) -> dict[str, Any]:
         ``label``, ``path``, ``status`` (``run``, ``resumed``, ``read``),
         ``wall_seconds``, ``collisions``, ``t_end``.
     """
-    from granular_clock.md.run import simulate
+    from granular_clock.md.run import run_or_read
 
     config = SimulationConfig.from_dict(task["config"])
     path = Path(task["path"])
     label = task["label"]
-    state = run_state(path, config)
     started = time.perf_counter()
-    if state == "complete":
-        return {"label": label, "path": str(path), "status": "read", "wall_seconds": 0.0}
     callback = None
     if progress is not None:
         last = [0.0]
@@ -320,14 +304,17 @@ def run_single(task: Mapping[str, Any], progress: Any = None) -> dict[str, Any]:
                 last[0] = now
                 progress[label] = t if config.duration is not None else collisions / 500.0
 
-    result = simulate(config, out=path, resume=state == "checkpoint", progress=callback,
-                      handle_signals=False)
+    status, result = run_or_read(config, path, progress=callback,
+                                 handle_signals=threading.current_thread()
+                                 is threading.main_thread())
+    if status == "read":
+        return {"label": label, "path": str(path), "status": "read", "wall_seconds": 0.0}
     return {
         "label": label,
         "path": str(path),
-        "status": "resumed" if state == "checkpoint" else "run",
+        "status": status,
         "wall_seconds": time.perf_counter() - started,
-        "collisions": int(result.timeseries["collisions"][-1]),
+        "collisions": result.collisions,
         "t_end": float(result.final["t"]),
     }
 

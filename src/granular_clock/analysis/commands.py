@@ -47,7 +47,8 @@ def format_summary(result: dict[str, Any]) -> str:
     st = result["stationary"]
     how = "automatic" if st["automatic"] else "given"
     lines = [
-        f"regime: {result['regime']}",
+        f"regime: {result['regime']}" + (f" ({result['reason']})" if result.get("reason")
+                                          else ""),
         f"stationary part: t = {_format(st['t_min'], 6)} .. {_format(st['t_max'], 6)} "
         f"({st['samples']} samples, dt = {_format(st['dt'])}, start {how})",
     ]

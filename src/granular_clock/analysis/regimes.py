@@ -59,6 +59,10 @@ from granular_clock.errors import UserInputError
 #: The four regimes, in the paper's order of falling energy input.
 REGIMES = ("homogeneous", "periodic", "intermittent", "asymmetric")
 
+#: The verdict of :func:`granular_clock.analysis.summary.analyze_signal` on a
+#: record too short for any of the four (its ``reason`` says why).
+TOO_SHORT = "too short to classify"
+
 #: Side smoothing: moving average over this fraction of the stationary record.
 SIDE_SMOOTHING_FRACTION = 1.0 / 200.0
 

@@ -13,10 +13,10 @@ from numpy.typing import ArrayLike
 from granular_clock.analysis.amplitudes import asymmetry_amplitude, rms_amplitude
 from granular_clock.analysis.cycles import find_cycles
 from granular_clock.analysis.phase import phase_lag
-from granular_clock.analysis.regimes import RegimeThresholds, regime_criteria
-from granular_clock.analysis.signals import as_signal
+from granular_clock.analysis.regimes import TOO_SHORT, RegimeThresholds, regime_criteria
+from granular_clock.analysis.signals import MIN_SAMPLES, as_signal
 from granular_clock.analysis.spectrum import Spectrum
-from granular_clock.analysis.stationary import stationary_part
+from granular_clock.analysis.stationary import stationary_part, transient_end
 from granular_clock.errors import UserInputError
 
 #: Keys of the boxes along the last axis of ``mean_height``.
@@ -38,6 +38,70 @@ def _species_names(names: Sequence[str] | None, count: int) -> list[str]:
             f"species_names must be {count} distinct names (one per column), got {names}"
         )
     return names
+
+
+#: Fewest periods of an oscillation the stationary record must hold for a
+#: verdict (and for its period to be reported): the spectrum's lag window is a
+#: third of the record, so its resolution is 3 / T and a peak at a period above
+#: T / 3 lies below it -- the record's length showing through, not a period.
+MIN_PERIODS = 3
+#: A swing (``sqrt(2) * std``) counts as a large slow oscillation from this many
+#: times ``min_oscillation_amplitude`` (0.1) on: 0.2, above the slow wander of
+#: the 100 big discs in 2,000-unit runs of the default system (0.13 at
+#: ``gamma = 0.2``, 0.09 at ``gamma = 3``: asymmetric and homogeneous records
+#: that must keep their verdict) and below the clocks' 0.3--0.35.
+SWING_FACTOR = 2.0
+
+
+def _too_few_samples(t: ArrayLike, n_left: ArrayLike, t_min: float | None) -> dict | None:
+    """``None`` if the record and its stationary part hold :data:`MIN_SAMPLES`
+    samples; else what is known about the shortfall.  A ``t_min`` given by the
+    caller that leaves too few samples is not a verdict but an error
+    (:func:`~granular_clock.analysis.stationary.stationary_part` raises it)."""
+    t_arr = np.asarray(t, dtype=np.float64)
+    if t_arr.ndim != 1:
+        return None  # as_signal reports the shape
+    x = np.asarray(n_left, dtype=np.float64)
+    species = 1 if x.ndim == 1 else (x.shape[1] if x.ndim == 2 else 0)
+    if t_arr.shape[0] < MIN_SAMPLES:
+        return {"samples": int(t_arr.shape[0]), "t_min": None, "t_max": None,
+                "species": species, "why": "in the whole record"}
+    if t_min is not None:
+        return None  # a t_min that leaves too few samples is the caller's error
+    t_all, x_all, _ = as_signal(t_arr, n_left)
+    start = transient_end(t_all, x_all)
+    keep = int(np.count_nonzero(t_all >= start - 1e-9 * max(1.0, abs(start))))
+    if keep >= MIN_SAMPLES:
+        return None
+    return {"samples": keep, "t_min": start, "t_max": float(t_all[-1]),
+            "species": x_all.shape[1], "why": f"after t_min = {start:.6g}"}
+
+
+def _too_short_result(short: dict, species_names: Sequence[str] | None,
+                      t_min: float | None) -> dict[str, Any]:
+    """The result of a record too short for the estimators: no numbers, a reason."""
+    names = _species_names(species_names, short["species"])
+    none = {name: None for name in names}
+    reason = (f"{short['samples']} samples {short['why']}; the estimators need at least "
+              f"{MIN_SAMPLES}: run longer or sample more often")
+    return {
+        "regime": TOO_SHORT,
+        "classified": False,
+        "reason": reason,
+        "unresolved_period": {},
+        "species_names": names,
+        "stationary": {"t_min": short["t_min"], "t_max": short["t_max"],
+                       "samples": short["samples"], "dt": None, "automatic": t_min is None,
+                       "requested_t_min": None if t_min is None else float(t_min)},
+        "mean": dict(none), "asymmetry_amplitude": dict(none),
+        "oscillation_amplitude": dict(none), "rms_amplitude": dict(none),
+        "frequency": dict(none), "period": dict(none), "quality_factor": dict(none),
+        "satellite_peaks": {name: [] for name in names},
+        "period_spread": {name: {"mean_cycle_period": None, "std": None, "cv": None,
+                                 "cycles": 0} for name in names},
+        "phase_lag": {name: None for name in names[1:]},
+        "regime_criteria": None,
+    }
 
 
 def _stationary_mean(values: np.ndarray) -> np.ndarray:
@@ -94,10 +158,13 @@ def analyze_signal(
         species above species 0, per box: > 0 means it rides above the small discs).
         See ``docs/analysis.md``.
     """
+    automatic = t_min is None
+    short = _too_few_samples(t, n_left, t_min)
+    if short is not None:
+        return _too_short_result(short, species_names, t_min)
     t_all, x_all, dt = as_signal(t, n_left)
     species = x_all.shape[1]
     names = _species_names(species_names, species)
-    automatic = t_min is None
     ts, xs, t_start = stationary_part(t_all, x_all, t_min=t_min)
     keep = slice(t_all.size - ts.size, None)
 
@@ -106,12 +173,43 @@ def analyze_signal(
     cycles = [
         find_cycles(ts, xs[:, s], period=spectra[s].peak_period) for s in range(species)
     ]
+    record = float(ts[-1] - ts[0] + dt)
+    limits = criteria.thresholds
+    unresolved = {
+        name: float(spectra[s].peak_period)
+        for s, name in enumerate(names)
+        if math.isfinite(spectra[s].peak_period) and spectra[s].peak_period > record / MIN_PERIODS
+    }
+    regime, reason = criteria.regime, None
+    # how far each species swings: the amplitude of a sinusoid of its rms,
+    # sqrt(2) std, defined without a complete cycle; a large swing is
+    # SWING_FACTOR times the periodic regime's smallest amplitude
+    swing = [math.sqrt(2.0) * float(np.std(xs[:, s])) for s in range(species)]
+    slow = [name for s, name in enumerate(names) if name in unresolved
+            and swing[s] >= SWING_FACTOR * limits.min_oscillation_amplitude]
+    if slow:
+        name = slow[0]
+        regime = TOO_SHORT
+        reason = (
+            f"the stationary record ({record:.6g} time units) holds fewer than {MIN_PERIODS} "
+            f"periods of the swing of {name} (spectral period {unresolved[name]:.4g}, "
+            f"half-range {swing[names.index(name)]:.3g}): run longer"
+        )
 
     def per_species(values: Sequence[Any]) -> dict[str, Any]:
         return {name: _number(v) for name, v in zip(names, values, strict=True)}
 
+    def resolved(values: Sequence[Any]) -> dict[str, Any]:
+        # a period the record cannot resolve is not reported (never one longer
+        # than the record): see "unresolved_period"
+        return {name: (None if name in unresolved else _number(v))
+                for name, v in zip(names, values, strict=True)}
+
     result: dict[str, Any] = {
-        "regime": criteria.regime,
+        "regime": regime,
+        "classified": regime != TOO_SHORT,
+        "reason": reason,
+        "unresolved_period": unresolved,
         "species_names": names,
         "stationary": {
             "t_min": _number(ts[0]),
@@ -125,8 +223,8 @@ def analyze_signal(
         "asymmetry_amplitude": per_species(asymmetry_amplitude(xs)),
         "oscillation_amplitude": per_species([c.amplitude for c in cycles]),
         "rms_amplitude": per_species(rms_amplitude(xs)),
-        "frequency": per_species([s.peak_frequency for s in spectra]),
-        "period": per_species([s.peak_period for s in spectra]),
+        "frequency": resolved([s.peak_frequency for s in spectra]),
+        "period": resolved([s.peak_period for s in spectra]),
         "quality_factor": per_species([s.quality_factor for s in spectra]),
         "satellite_peaks": {
             name: [
@@ -151,10 +249,10 @@ def analyze_signal(
     }
 
     lags: dict[str, Any] = {}
-    reference_frequency = spectra[0].peak_frequency
+    reference_frequency = spectra[0].peak_frequency if names[0] not in unresolved else math.nan
     for s in range(1, species):
         frequency = reference_frequency
-        if not math.isfinite(frequency):
+        if not math.isfinite(frequency) and names[s] not in unresolved:
             frequency = spectra[s].peak_frequency
         if not math.isfinite(frequency):
             lags[names[s]] = None

@@ -28,11 +28,15 @@ order parameter of the Eggers pitchfork.
 from __future__ import annotations
 
 import concurrent.futures as cf
+import contextlib
 import dataclasses
 import json
 import math
 import os
+import re
+import signal
 import sys
+import threading
 import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -72,8 +76,11 @@ def format_value(value: Any) -> str:
 
 
 def point_filename(parameter: str, value: Any, seed: int) -> str:
-    """``<parameter>=<value>_seed<seed>.h5``."""
-    return f"{parameter}={format_value(value)}_seed{seed}.h5"
+    """``<parameter>=<value>_seed<seed>.h5``; characters of the value other than
+    letters, digits and ``. + - _`` become ``_`` (a swept ``initial_file``'s
+    ``/`` never makes a folder)."""
+    text = re.sub(r"[^A-Za-z0-9.+_-]", "_", format_value(value))
+    return f"{parameter}={text}_seed{seed}.h5"
 
 
 def _plain(value: Any) -> Any:
@@ -235,25 +242,6 @@ def _write_json(path: Path, data: Mapping[str, Any]) -> None:
 
 
 # ---------------------------------------------------------------------------- worker
-def _file_status(path: Path) -> str:
-    """``"complete"``, ``"checkpoint"`` or ``"missing"`` (also for unreadable files)."""
-    if not path.exists():
-        return "missing"
-    from granular_clock.io import read_root_attrs
-
-    try:
-        attrs = read_root_attrs(path)
-    except (FileFormatError, OSError):
-        return "missing"
-    return "complete" if bool(attrs.get("complete")) else "checkpoint"
-
-
-def _same_run(a: SimulationConfig, b: SimulationConfig) -> bool:
-    da = {k: v for k, v in a.to_dict().items() if k not in IGNORED_ON_RESUME}
-    db = {k: v for k, v in b.to_dict().items() if k not in IGNORED_ON_RESUME}
-    return da == db
-
-
 def sweep_row(
     analysis: Mapping[str, Any],
     *,
@@ -269,7 +257,9 @@ def sweep_row(
 ) -> dict[str, Any]:
     """The flat, JSON-able table row of one analysed point.
 
-    Columns: ``<parameter>``, ``seed``, ``file``, ``status``, ``regime``,
+    Columns: ``<parameter>``, ``seed``, ``file``, ``status``, ``regime``
+    (``"too short to classify"`` when the record cannot tell), ``reason`` (why
+    not classified, else ``None``),
     ``asymmetry_<species>``, ``oscillation_<species>``, ``mean_<species>``,
     ``period`` (spectral period of species 0), ``phase_lag_<species>`` (cycles
     behind species 0, for the other species), ``temperature_ratio_<species>``
@@ -281,6 +271,7 @@ def sweep_row(
         "file": file,
         "status": status,
         "regime": analysis["regime"],
+        "reason": analysis.get("reason"),
     }
     for name in species_names:
         row[f"asymmetry_{name}"] = analysis["asymmetry_amplitude"][name]
@@ -298,6 +289,29 @@ def sweep_row(
     row["t_end"] = float(t_end)
     row["wall_seconds"] = None if wall_seconds is None else float(wall_seconds)
     return {k: _finite(v) for k, v in row.items()}
+
+
+#: Set in each local worker process by :func:`_init_worker`: once set, the
+#: sweep is stopping and a worker starts no new point.
+_STOP: Any = None
+
+
+class SweepStopped(Exception):
+    """A point not started because the sweep is stopping."""
+
+
+def _init_worker(stop: Any) -> None:
+    """Initializer of the local worker processes.
+
+    Ctrl-C reaches every process of the terminal's group: a worker ignores it
+    between runs (the parent decides), and during a run the run's own handler
+    saves a checkpoint and stops.  SIGTERM (sent by the parent when it stops)
+    does the same during a run and ends an idle worker.
+    """
+    global _STOP
+    _STOP = stop
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
@@ -319,26 +333,24 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
         file was already complete; ``wall_seconds`` is then ``None``).
     """
     from granular_clock.analysis.summary import analyze_signal
-    from granular_clock.io import read_run
-    from granular_clock.md.run import simulate
+    from granular_clock.md.run import run_or_read
 
+    if _STOP is not None and _STOP.is_set():
+        raise SweepStopped(f"{task['path']}: not started, the sweep is stopping")
     config = SimulationConfig.from_dict(task["config"])
     path = Path(task["path"])
-    state = _file_status(path)
-    wall: float | None
-    if state == "complete":
-        data = read_run(path)
-        if not _same_run(data.config, config):
-            raise UserInputError(
-                f"{str(path)!r} holds a run of another configuration than this sweep point"
-            )
-        timeseries, final_t, status, wall = data.timeseries, float(data.final["t"]), "read", None
+    started = time.perf_counter()
+    # signals are caught (checkpoint, then stop) only in a process's main thread:
+    # a local worker process; a Dask worker's threads leave them to Dask
+    status, run = run_or_read(config, path,
+                              handle_signals=threading.current_thread() is threading.main_thread(),
+                              command=task.get("command"))
+    wall = None if status == "read" else time.perf_counter() - started
+    timeseries, final_t = run.timeseries, float(run.final["t"])
+    if status == "read":
+        collisions = run.attrs.get("final_collisions", timeseries["collisions"][-1])
     else:
-        started = time.perf_counter()
-        result = simulate(config, out=path, resume=state == "checkpoint", handle_signals=False)
-        wall = time.perf_counter() - started
-        timeseries, final_t = result.timeseries, float(result.final["t"])
-        status = "resumed" if state == "checkpoint" else "run"
+        collisions = run.collisions
     names = [s.name for s in config.species]
     analysis = analyze_signal(
         timeseries["t"],
@@ -355,7 +367,7 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
         seed=task["seed"],
         file=path.name,
         species_names=names,
-        collisions=int(timeseries["collisions"][-1]),
+        collisions=int(collisions),
         t_end=final_t,
         status=status,
         wall_seconds=wall,
@@ -392,19 +404,108 @@ def _validate(
             f"each (value, seed) pair must be distinct, got {pairs}; give other seeds "
             "for repeated values"
         )
+    names = [point_filename(parameter, v, s) for v, s in zip(values, seeds, strict=True)]
+    clashes = sorted({n for n in names if names.count(n) > 1})
+    if clashes:
+        raise UserInputError(
+            f"values {parameter} give the same file name {clashes[0]!r} (characters other "
+            "than letters, digits and . + - _ become _); give other seeds or values"
+        )
     configs = [base.replace(**{parameter: v, "seed": s}) for v, s in zip(values, seeds,
                                                                        strict=True)]
     return values, [int(s) for s in seeds], configs
 
 
-def _executor(scheduler: str | None, max_workers: int | None, n_tasks: int):
-    """``(executor, client)``: local processes, or a Dask cluster's executor."""
+#: Seconds the points in progress get to save their checkpoints when a sweep
+#: stops, before their processes are killed.
+STOP_GRACE = 30.0
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """The sweep was stopped by SIGINT or SIGTERM (its points in progress saved
+    checkpoints; rerunning the same sweep resumes them)."""
+
+    def __init__(self, signum: int) -> None:
+        super().__init__(f"sweep stopped by signal {signal.Signals(signum).name}")
+        self.signum = signum
+
+
+class _TermAsInterrupt:
+    """In the main thread: SIGTERM and SIGINT raise :class:`SweepInterrupted`
+    in the parent (which then stops its workers)."""
+
+    def __enter__(self) -> _TermAsInterrupt:
+        self._old: dict[int, Any] = {}
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                self._old[signum] = signal.signal(signum, self._raise)
+        return self
+
+    @staticmethod
+    def _raise(signum: int, frame: Any) -> None:
+        raise SweepInterrupted(signum)
+
+    def __exit__(self, *exc: Any) -> None:
+        for signum, handler in self._old.items():
+            signal.signal(signum, handler)
+
+
+def _shutdown(executor: Any, client: Any, stop: Any, *, graceful: bool) -> None:
+    """End the workers.  Not ``graceful`` (an interruption): no new point starts,
+    the points in progress get SIGTERM (they save a checkpoint and stop), and
+    whatever is still alive after :data:`STOP_GRACE` seconds is killed, so no
+    process is left behind."""
+    if client is not None:
+        executor.shutdown(wait=False)
+        client.close()
+        return
+    if graceful:
+        executor.shutdown(wait=True)
+        return
+    # block further interrupts while stopping: a second Ctrl-C must not leave
+    # orphans behind
+    old = {}
+    if threading.current_thread() is threading.main_thread():
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            old[signum] = signal.signal(signum, signal.SIG_IGN)
+    try:
+        if stop is not None:
+            stop.set()
+        processes = list(getattr(executor, "_processes", {}).values())
+        executor.shutdown(wait=False, cancel_futures=True)
+        # SIGTERM again every half second: a worker in a run saves its checkpoint
+        # at the first and returns to waiting for work, where the next one ends
+        # it (its handler is the default again); an idle worker ends at once
+        deadline = time.monotonic() + STOP_GRACE
+        while time.monotonic() < deadline:
+            alive = [p for p in processes if p.is_alive()]
+            if not alive:
+                break
+            for process in alive:
+                with contextlib.suppress(OSError):
+                    os.kill(process.pid, signal.SIGTERM)
+            for process in alive:
+                process.join(0.5 / len(alive))
+        for process in processes:
+            if process.is_alive():
+                process.kill()
+                process.join(5.0)
+    finally:
+        for signum, handler in old.items():
+            signal.signal(signum, handler)
+
+
+def _executor(scheduler: str | None, max_workers: int | None, n_tasks: int, *,
+              stop: Any = None):
+    """``(executor, client)``: local processes (whose initializer gets the
+    ``stop`` event), or a Dask cluster's executor."""
     if max_workers is not None and (isinstance(max_workers, bool)
                                     or not isinstance(max_workers, int) or max_workers < 1):
         raise UserInputError(f"max_workers must be a positive integer, got {max_workers!r}")
     if scheduler is None:
         workers = max_workers or os.cpu_count() or 1
-        return cf.ProcessPoolExecutor(max_workers=max(1, min(workers, n_tasks))), None
+        return cf.ProcessPoolExecutor(max_workers=max(1, min(workers, n_tasks)),
+                                      initializer=_init_worker, initargs=(stop,)), None
     try:
         from distributed import Client
     except ImportError as exc:  # pragma: no cover - distributed is a dependency
@@ -493,10 +594,31 @@ def run_sweep(
     old = _read_manifest(manifest_path)
     if old is not None:
         _check_manifest(old, manifest, manifest_path)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    rows: list[dict[str, Any] | None] = [None] * len(values)
-    _write_json(manifest_path, {**manifest, "rows": rows})
+    from granular_clock.io.preflight import check_output
+    from granular_clock.md.run import default_command
 
+    # connect before anything is written: an unreachable scheduler changes nothing
+    stop = None
+    if scheduler is None:
+        import multiprocessing
+
+        stop = multiprocessing.get_context().Event()
+    executor, client = _executor(scheduler, max_workers, len(values), stop=stop)
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        for name in manifest["files"]:  # the names fit this file system
+            check_output(out_dir / name, flag=f"sweep point {name!r}", overwrite=True)
+        # rows already known are kept until their point reports again
+        rows: list[dict[str, Any] | None] = [None] * len(values)
+        if old is not None and isinstance(old.get("rows"), list) and len(old["rows"]) == len(
+                values):
+            rows = list(old["rows"])
+        _write_json(manifest_path, {**manifest, "rows": rows})
+    except BaseException:
+        _shutdown(executor, client, stop, graceful=False)
+        raise
+
+    command = default_command()
     tasks = [
         {
             "config": config.to_dict(),
@@ -505,6 +627,7 @@ def run_sweep(
             "value": value,
             "seed": seed,
             "analyze_kwargs": analyze_kwargs,
+            "command": command,
         }
         for config, name, value, seed in zip(configs, manifest["files"], values, seeds,
                                               strict=True)
@@ -513,11 +636,11 @@ def run_sweep(
 
     bar = tqdm(total=len(tasks), unit="run", desc=f"sweep {parameter}", dynamic_ncols=True,
                disable=not (progress and sys.stderr.isatty()))
-    executor, client = _executor(scheduler, max_workers, len(tasks))
     errors: list[tuple[int, BaseException]] = []
+    graceful = False
     try:
-        futures = {executor.submit(run_point, task): i for i, task in enumerate(tasks)}
-        try:
+        with _TermAsInterrupt():
+            futures = {executor.submit(run_point, task): i for i, task in enumerate(tasks)}
             for future in cf.as_completed(futures):
                 i = futures[future]
                 try:
@@ -527,18 +650,10 @@ def run_sweep(
                 else:
                     _write_json(manifest_path, {**manifest, "rows": rows})
                 bar.update(1)
-        except BaseException:
-            for future in futures:
-                future.cancel()
-            raise
+        graceful = True
     finally:
         bar.close()
-        if client is None:
-            executor.shutdown(wait=True, cancel_futures=True)
-        else:
-            executor.shutdown(wait=False)
-        if client is not None:
-            client.close()
+        _shutdown(executor, client, stop, graceful=graceful)
     if errors:
         i, exc = errors[0]
         if isinstance(exc, UserInputError):

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -139,10 +140,17 @@ def sweep_command(args: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise UserInputError(f"--out {str(out)!r} exists and is not a folder")
     analyze_kwargs = {"t_min": args.t_min} if args.t_min is not None else None
-    result = run_sweep(
-        base, args.param, values, out_dir=out, scheduler=args.scheduler,
-        max_workers=args.workers, progress=not args.quiet, analyze_kwargs=analyze_kwargs,
-    )
+    from granular_clock.analysis.sweep import SweepInterrupted
+
+    try:
+        result = run_sweep(
+            base, args.param, values, out_dir=out, scheduler=args.scheduler,
+            max_workers=args.workers, progress=not args.quiet, analyze_kwargs=analyze_kwargs,
+        )
+    except SweepInterrupted as exc:
+        print(f"granular-clock: {exc}; the points in progress saved checkpoints; rerun the "
+              "same command to resume", file=sys.stderr)
+        return 128 + int(exc.signum)
     result.to_csv(out / "sweep.csv")
     import matplotlib
 

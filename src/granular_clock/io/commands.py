@@ -46,6 +46,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     export.add_argument(
         "--every", type=int, default=1, metavar="K", help="write one snapshot in K (default 1)"
     )
+    export.add_argument("--overwrite", action="store_true",
+                        help="replace an existing output file (otherwise refused)")
     export.set_defaults(handler=export_command)
 
 
@@ -54,7 +56,9 @@ def run_summary(path: str | Path) -> dict[str, Any]:
 
     Keys: ``path``, ``format_version``, ``package_version``, ``created``,
     ``complete``, ``n_samples``, ``t_first``, ``t_last`` (sample times),
-    ``final_time``, ``collisions`` (cumulative at the last sample, or ``None``),
+    ``final_time``, ``collisions`` (at the end of the run: the writer's
+    ``final_collisions`` attribute; for older files, at the last sample; or ``None``),
+    ``history`` (list of the file's writers: package version, command line...),
     ``n_snapshots``, ``has_checkpoint``, ``checkpoint_meta``, ``config`` (dict).
     """
     from granular_clock.io.runfile import read_root_attrs, read_run
@@ -72,12 +76,20 @@ def run_summary(path: str | Path) -> dict[str, Any]:
         "t_first": float(t[0]) if len(t) else None,
         "t_last": float(t[-1]) if len(t) else None,
         "final_time": float(run.final["t"]),
-        "collisions": int(collisions[-1]) if collisions is not None and len(collisions) else None,
+        "collisions": _final_collisions(run, collisions),
         "n_snapshots": 0 if run.snapshots is None else int(len(run.snapshots["t"])),
         "has_checkpoint": run.checkpoint_meta is not None,
         "checkpoint_meta": run.checkpoint_meta,
         "config": run.config.to_dict(),
+        "history": run.attrs.get("history", []),
     }
+
+
+def _final_collisions(run, collisions) -> int | None:
+    value = run.attrs.get("final_collisions")
+    if value is not None:
+        return int(value)
+    return int(collisions[-1]) if collisions is not None and len(collisions) else None
 
 
 def _format_number(value: float | None) -> str:
@@ -111,8 +123,13 @@ def info_command(args: argparse.Namespace) -> int:
         f"simulated time  {_format_number(summary['final_time'])}",
         "collisions      " + ("-" if summary["collisions"] is None else str(summary["collisions"])),
         f"snapshots       {summary['n_snapshots']}",
-        "config:",
     ]
+    for k, entry in enumerate(summary["history"]):
+        label = "history" if k == 0 else ""
+        lines.append(f"{label:<16}{entry.get('started') or '?'} {entry.get('action', '?')} "
+                     f"(granular_clock {entry.get('package_version') or '?'}): "
+                     f"{entry.get('command') or '?'}")
+    lines.append("config:")
     lines.extend("  " + line if line else "" for line in config.to_toml().splitlines())
     print("\n".join(lines))
     return 0
@@ -125,9 +142,12 @@ def export_command(args: argparse.Namespace) -> int:
 
     if args.every < 1:
         raise UserInputError(f"--every must be a positive integer, got {args.every}")
+    from granular_clock.io.preflight import check_output
+
     out = args.out if args.out is not None else args.run.with_suffix(".xyz")
-    if out.resolve() == args.run.resolve():
+    if out.exists() and args.run.exists() and out.resolve() == args.run.resolve():
         raise UserInputError(f"--out {str(out)!r} would overwrite the run file")
+    check_output(out, overwrite=args.overwrite)
     run = read_run(args.run)
     try:
         frames = write_xyz(run, out, every=args.every)

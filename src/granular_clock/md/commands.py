@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import signal
 import sys
 import time
@@ -43,13 +44,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_config_arguments(p)
     p.add_argument("--snapshot-interval", dest="snapshot_interval", type=float,
                    help="interval between full snapshots (none)")
-    p.add_argument("--out", metavar="FILE", default="run.h5", help="run file (run.h5)")
+    p.add_argument("--out", metavar="FILE", default=None,
+                   help="run file (run.h5); with --resume FILE: continue FILE's run into this "
+                   "new file (a fork; FILE is not changed)")
     p.add_argument("--resume", nargs="?", const=True, default=False, metavar="FILE",
-                   help="continue the run saved in FILE (default: --out) from its checkpoint")
+                   help="continue the run saved in FILE (default: --out) from its checkpoint; "
+                   "only --duration, --collisions and --checkpoint-interval may differ from "
+                   "the file")
     p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing run file (otherwise refused)")
+                   help="replace existing output files (otherwise refused)")
     p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no log lines")
+    p.add_argument("--log-interval", dest="log_interval", type=float, default=60.0,
+                   metavar="S", help="when stderr is not a terminal, a progress line every "
+                   "S wall seconds through logging (default 60; 0: none)")
     p.set_defaults(handler=simulate_command)
 
 
@@ -80,37 +88,137 @@ def add_config_arguments(p: argparse.ArgumentParser, *, per_run: str = "") -> No
     p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
 
 
-def config_from_args(args: argparse.Namespace):
-    """The :class:`SimulationConfig` given by ``--config`` and the flags."""
-    from granular_clock.config import SimulationConfig, Species
+#: SimulationConfig field -> the flag that sets it (named in error messages).
+FLAG_NAMES = {
+    "gamma": "--gamma", "alpha": "--alpha", "duration": "--duration",
+    "collisions": "--collisions", "seed": "--seed", "t_c": "--t-c", "W": "--W", "H": "--H",
+    "sample_interval": "--sample-interval", "snapshot_interval": "--snapshot-interval",
+    "checkpoint_interval": "--checkpoint-interval", "initial": "--initial",
+    "initial_file": "--initial-state", "floor": "--floor",
+}
+#: Settings a resume may change (the stop criteria and the wall-clock checkpoint
+#: interval: none of them changes the trajectory).
+RESUMABLE = ("duration", "collisions", "checkpoint_interval")
 
-    base = SimulationConfig.from_toml(args.config) if args.config else SimulationConfig()
-    changes = {}
+
+def flag_settings(args: argparse.Namespace) -> dict[str, object]:
+    """The configuration fields the command line sets explicitly (flags only)."""
+    out: dict[str, object] = {}
     for key in _FLAGS:
         value = getattr(args, key, None)
         if value is not None:
-            changes[key] = value
+            out[key] = value
     if getattr(args, "initial_file", None) is not None:
-        changes["initial"] = "file"
-    if args.collisions is not None and args.duration is None and not args.config:
-        changes["duration"] = None  # --collisions alone: stop on collisions only
-    species = list(base.species)
-    if args.n_small is not None or args.n_big is not None or args.size_ratio is not None:
-        if len(species) != 2:
-            raise UserInputError("--n-small/--n-big/--size-ratio need a two-species system")
-        small, big = species
-        species = [
-            Species(small.name, args.n_small if args.n_small is not None else small.count,
-                    small.diameter, small.mass),
-            Species(big.name, args.n_big if args.n_big is not None else big.count,
-                    args.size_ratio if args.size_ratio is not None else big.diameter, big.mass),
-        ]
-        changes["species"] = tuple(species)
-    return base.replace(**changes)
+        if getattr(args, "initial", None) not in (None, "file"):
+            raise UserInputError(
+                f"--initial {args.initial} contradicts --initial-state {args.initial_file}: "
+                "--initial-state starts from that run file's final state; give one of the two"
+            )
+        out["initial"] = "file"
+    return out
+
+
+def config_from_args(args: argparse.Namespace):
+    """The :class:`SimulationConfig` given by the flags, ``--config`` and the defaults.
+
+    Precedence: a flag over the TOML file over the defaults.  The stop criteria
+    are a pair: the default ``duration`` applies only when neither the flags nor
+    the file give ``duration`` or ``collisions``, so ``--collisions`` alone (or a
+    file with only ``collisions``) means no duration limit.
+    """
+    from granular_clock.config import SimulationConfig, read_toml
+
+    data = read_toml(args.config) if args.config else {}
+    flags = flag_settings(args)
+    if "initial" in flags and "initial_file" not in flags:
+        data.pop("initial_file", None)  # --initial over a file's initial_file
+    data.update(flags)
+    if "collisions" in flags and "duration" not in flags and "duration" not in data:
+        data["duration"] = None
+    base = SimulationConfig.from_dict(data)
+    species = _species_from_flags(args, base)
+    return base if species is None else base.replace(species=species)
+
+
+def _species_from_flags(args: argparse.Namespace, base) -> tuple | None:
+    """The species after ``--n-small/--n-big/--size-ratio`` (``None``: unchanged)."""
+    from granular_clock.config import Species
+
+    if args.n_small is None and args.n_big is None and args.size_ratio is None:
+        return None
+    if len(base.species) != 2:
+        raise UserInputError("--n-small/--n-big/--size-ratio need a two-species system")
+    small, big = base.species
+    return (
+        Species(small.name, args.n_small if args.n_small is not None else small.count,
+                small.diameter, small.mass),
+        Species(big.name, args.n_big if args.n_big is not None else big.count,
+                args.size_ratio if args.size_ratio is not None else big.diameter, big.mass),
+    )
+
+
+def resume_config(args: argparse.Namespace, saved, source: Path):
+    """The configuration of ``--resume``: the file's, with the stop criteria and the
+    checkpoint interval of the command line.
+
+    The resume rule (``docs/files.md``): a flag or ``--config`` key that
+    contradicts the file is an error naming it; one that repeats the file's value
+    is accepted.  ``--duration`` and ``--collisions`` are the run's new stop
+    criteria, counted from its start: given either, the pair is replaced (the
+    one not given is no limit), so ``--collisions K`` continues a run that
+    stopped by duration up to ``K`` collisions; given neither, the file's stand.
+    """
+    from granular_clock.config import read_toml
+
+    file_config = saved.config
+    current = file_config.to_dict()
+    asked: list[tuple[str, str, object]] = []
+    if args.config:
+        asked += [(f"--config {args.config} ({key})", key, value)
+                  for key, value in read_toml(args.config).items()]
+    asked += [(FLAG_NAMES[key], key, value) for key, value in flag_settings(args).items()]
+    stops: dict[str, object] = {}
+    for name, key, value in asked:
+        if key in RESUMABLE:
+            stops[key] = value
+            continue
+        if key not in current:
+            raise UserInputError(f"{name}: unknown configuration key {key!r}")
+        try:
+            same = file_config.replace(**{key: value}) == file_config
+        except UserInputError:
+            same = False
+        if not same:
+            raise UserInputError(
+                f"{name} {value!r} contradicts the run file {str(source)!r} "
+                f"({key} = {current[key]!r}); a resume may change only --duration, "
+                "--collisions and --checkpoint-interval"
+            )
+    species = _species_from_flags(args, file_config)
+    if species is not None and tuple(species) != file_config.species:
+        flags = [f"{f} {v:g}" for f, v in (("--n-small", args.n_small), ("--n-big", args.n_big),
+                                          ("--size-ratio", args.size_ratio)) if v is not None]
+        have = ", ".join(f"{s.count} {s.name} of diameter {s.diameter:g}"
+                         for s in file_config.species)
+        raise UserInputError(
+            f"{' '.join(flags)} contradicts the run file {str(source)!r} ({have}); a resume "
+            "may change only --duration, --collisions and --checkpoint-interval"
+        )
+    changes: dict[str, object] = {}
+    if "duration" in stops or "collisions" in stops:
+        changes["duration"] = stops.get("duration")
+        changes["collisions"] = stops.get("collisions")
+    if "checkpoint_interval" in stops:
+        changes["checkpoint_interval"] = stops["checkpoint_interval"]
+    return file_config.replace(**changes)
 
 
 class TerminalProgress:
-    """A tqdm bar over simulated time (or collisions) with collisions/s and ETA."""
+    """A tqdm bar over simulated time (or collisions) with collisions/s and ETA.
+
+    A resumed run's bar starts at the saved state (tqdm's ``initial``), so its
+    rate and ETA count this session's work only.
+    """
 
     def __init__(self, config, start_time: float = 0.0, start_collisions: int = 0) -> None:
         from tqdm import tqdm
@@ -118,10 +226,10 @@ class TerminalProgress:
         self.by_time = config.duration is not None
         total = config.duration if self.by_time else config.collisions
         self.bar = tqdm(total=total, unit="t" if self.by_time else "coll",
+                        initial=start_time if self.by_time else start_collisions,
                         unit_scale=not self.by_time, dynamic_ncols=True,
                         bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} [{elapsed}<{remaining}"
                         "{postfix}]")
-        self.bar.update(start_time if self.by_time else start_collisions)
         self.last_collisions = start_collisions
         self.last_wall = time.perf_counter()
 
@@ -139,62 +247,128 @@ class TerminalProgress:
         self.bar.close()
 
 
+class LogProgress:
+    """A :mod:`logging` line every ``interval`` wall seconds (for batch jobs, whose
+    stderr is a file): simulated time, collisions, collisions/s and ETA of this
+    session."""
+
+    def __init__(self, config, interval: float, start_time: float = 0.0,
+                 start_collisions: int = 0) -> None:
+        import logging
+
+        self.log = logging.getLogger("granular_clock.progress")
+        self.config = config
+        self.interval = interval
+        self.start = (time.perf_counter(), start_time, start_collisions)
+        self.last = self.start[0]
+
+    def __call__(self, t: float, collisions: int) -> None:
+        now = time.perf_counter()
+        if now - self.last < self.interval:
+            return
+        self.last = now
+        wall0, t0, c0 = self.start
+        elapsed = max(now - wall0, 1e-9)
+        rate = (collisions - c0) / elapsed
+        eta = math.inf
+        if self.config.duration is not None and t > t0:
+            eta = (self.config.duration - t) * elapsed / (t - t0)
+        if self.config.collisions is not None and collisions > c0:
+            eta = min(eta, (self.config.collisions - collisions) * elapsed / (collisions - c0))
+        goal = (f"{self.config.duration:g}" if self.config.duration is not None else "-")
+        self.log.info("t = %.6g / %s, %d collisions, %.0f collisions/s, ETA %s", t, goal,
+                      collisions, rate, _duration_text(eta))
+
+    def close(self) -> None:
+        pass
+
+
+def _duration_text(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "-"
+    seconds = int(round(seconds))
+    hours, rest = divmod(seconds, 3600)
+    return f"{hours:d}:{rest // 60:02d}:{rest % 60:02d}"
+
+
+def _progress(args: argparse.Namespace, config, start_t: float, start_c: int):
+    """A bar on a terminal, log lines every ``--log-interval`` seconds otherwise."""
+    if args.quiet:
+        return None
+    if sys.stderr.isatty():
+        return TerminalProgress(config, start_t, start_c)
+    if args.log_interval > 0:
+        import logging
+
+        logging.basicConfig(level=logging.INFO, stream=sys.stderr,
+                            format="%(asctime)s granular-clock: %(message)s")
+        return LogProgress(config, args.log_interval, start_t, start_c)
+    return None
+
+
 def simulate_command(args: argparse.Namespace) -> int:
+    from granular_clock.io.preflight import check_output, check_plot
     from granular_clock.md.run import RunInterrupted, simulate
 
-    resume = args.resume
-    out = Path(resume if isinstance(resume, str) else args.out)
-    if resume:
+    if args.log_interval < 0 or not math.isfinite(args.log_interval):
+        raise UserInputError(f"--log-interval must be >= 0 seconds, got {args.log_interval}")
+    source = None
+    if args.resume:
+        source = Path(args.resume if isinstance(args.resume, str) else (args.out or "run.h5"))
+        out = Path(args.out) if args.out is not None else source
         from granular_clock.io import read_run
 
-        saved = read_run(out)
-        config = saved.config
-        changes = {}
-        if args.duration is not None:
-            changes["duration"] = args.duration
-        if args.collisions is not None:
-            changes["collisions"] = args.collisions
-        if args.checkpoint_interval is not None:
-            changes["checkpoint_interval"] = args.checkpoint_interval
-        config = config.replace(**changes)
+        check_output(source, flag="--resume", must_exist=True)
+        saved = read_run(source)
+        config = resume_config(args, saved, source)
         start_t = float(saved.final["t"])
-        start_c = int(saved.timeseries["collisions"][-1]) if saved.n_samples else 0
+        start_c = int(saved.attrs.get("final_collisions", saved.timeseries["collisions"][-1]
+                                      if saved.n_samples else 0))
+        forking = out != source and not (out.exists() and os.path.samefile(out, source))
+        check_output(args.out if args.out is not None else out,
+                     overwrite=args.overwrite or not forking, must_exist=not forking)
     else:
         config = config_from_args(args)
+        out = Path(args.out or "run.h5")
         start_t, start_c = 0.0, 0
-        if not out.parent.exists():
-            raise UserInputError(f"output folder {str(out.parent)!r} does not exist")
-        if out.exists() and not args.overwrite:
-            raise UserInputError(
-                f"run file {str(out)!r} exists; continue it with --resume, replace it with "
-                "--overwrite, or choose another --out"
-            )
-    show = not args.quiet and sys.stderr.isatty()
-    progress = TerminalProgress(config, start_t, start_c) if show else None
+        check_output(args.out or "run.h5", overwrite=args.overwrite,
+                     exists_hint="continue it with --resume, replace it with --overwrite, "
+                     "or choose another --out")
+        forking = False
+    if args.plot:
+        check_plot(args.plot, overwrite=args.overwrite or bool(args.resume))
+    progress = _progress(args, config, start_t, start_c)
     try:
-        result = simulate(config, out=out, resume=bool(resume), progress=progress)
+        result = simulate(config, out=out, resume=source if source is not None else False,
+                          progress=progress, overwrite=args.overwrite or bool(source),
+                          command=getattr(args, "command_line", None))
     except RunInterrupted as exc:
         if progress is not None:
             progress.close()
         print(f"granular-clock: {exc}; checkpoint saved in {out}; continue with "
               f"'granular-clock simulate --resume {out}'", file=sys.stderr)
         return 128 + int(exc.signum) if exc.signum != signal.SIGINT else 130
-    if progress is not None:
-        progress.close()
+    finally:
+        if progress is not None:
+            progress.close()
     rate = result.collisions_per_second
     ts = result.timeseries
     if not args.quiet:
+        what = f"wrote {out}" + (f" (continued from {source})" if forking else "")
         print(
-            f"wrote {out}: t = {float(result.final['t']):.6g}, {int(ts['collisions'][-1]):,} "
+            f"{what}: t = {float(result.final['t']):.6g}, {result.collisions:,} "
             f"collisions, {len(ts['t'])} samples, "
-            f"{rate:,.0f} collisions/s" if math.isfinite(rate) else f"wrote {out}"
+            f"{rate:,.0f} collisions/s" if math.isfinite(rate) else what
         )
     if args.plot:
         import matplotlib
 
         matplotlib.use("Agg")
         ax = result.plot()
-        ax.figure.savefig(args.plot, dpi=120)
+        try:
+            ax.figure.savefig(args.plot, dpi=120)
+        except OSError as exc:
+            raise UserInputError(f"--plot {args.plot!r}: cannot write ({exc})") from exc
         if not args.quiet:
             print(f"wrote {args.plot}")
     return 0

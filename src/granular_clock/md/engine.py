@@ -381,14 +381,19 @@ def _prefetch_block(q, fd, idd, heads, grid):
 
 @numba.njit(cache=True, _nrt=False)
 def run_events(
-    t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid, scratch
+    t_stop, max_pairs, max_events, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid,
+    scratch,
 ):
-    """Process events in time order until the next one lies beyond ``t_stop`` or
-    ``counts[C_PAIR]`` reaches ``max_pairs``.
+    """Process events in time order until the next one lies beyond ``t_stop``,
+    ``counts[C_PAIR]`` reaches ``max_pairs`` or ``max_events`` events (of every
+    kind, stale predictions included) have been processed in this call.
 
     Stopping changes no disc state (flights are lazy), so where a run is cut into
     calls does not change its trajectory.  Returns 0 when stopped by time (the
-    clock is then ``t_stop``), 1 when stopped by the collision budget.
+    clock is then ``t_stop``), 1 when stopped by the collision budget, 2 when
+    stopped by the event budget (the clock is then the last event's time): the
+    caller's bound on the wall time of one call, whatever the events are (a
+    floor-bound bed at ``gamma = 1e-30`` makes almost no collisions).
     """
     W = fp[P_W]
     g = fp[P_G]
@@ -402,9 +407,13 @@ def run_events(
     asked = -1
     deferred = -1
     tree_base = (tree.shape[0] + 2) // 4
+    left = max_events
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
+        if left <= 0:
+            return 2
+        left -= 1
         i = tree[1]
         t = tree_t[1]
         if t > t_stop:

@@ -16,8 +16,12 @@ the trajectory of the uninterrupted run.
 
 from __future__ import annotations
 
+import logging
 import math
+import os
+import shlex
 import signal
+import sys
 import threading
 import time as _time
 from collections.abc import Callable
@@ -29,12 +33,26 @@ import numpy as np
 
 from granular_clock import __version__
 from granular_clock.config import SimulationConfig
-from granular_clock.errors import FileFormatError, UserInputError
-from granular_clock.md.simulation import EVENT_KINDS, Simulation
+from granular_clock.errors import FileFormatError, OutputError, UserInputError
+from granular_clock.md.simulation import (
+    EVENT_KINDS,
+    STOPPED_BY_COLLISIONS,
+    STOPPED_BY_TIME,
+    Simulation,
+)
 
-#: Disc--disc collisions per call into the compiled loop: bounds the latency of
-#: progress updates, Ctrl-C and checkpoints (about 0.1--0.5 s of work).
-CHUNK_COLLISIONS = 100_000
+log = logging.getLogger("granular_clock.run")
+
+#: Wall seconds one call into the compiled loop aims at: the event budget of the
+#: next call is set from the rate of the last one, so progress, Ctrl-C, SIGTERM
+#: and checkpoints are served within about this time whatever the dynamics (a
+#: call never exceeds 0.5 s unless the event rate drops fivefold from one call
+#: to the next).
+CALL_SECONDS = 0.1
+#: Event budget of the first call, and the bounds of the adapted budget.
+FIRST_CALL_EVENTS = 50_000
+MIN_CALL_EVENTS = 1_000
+MAX_CALL_EVENTS = 50_000_000
 
 #: Config fields a resumed run may change: they do not alter the trajectory.
 RESUMABLE_CHANGES = ("duration", "collisions", "checkpoint_interval")
@@ -82,6 +100,12 @@ class RunResult:
     wall_seconds: float = 0.0
     collisions_this_session: int = 0
     event_counts: dict[str, int] = field(default_factory=dict)
+    history: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def collisions(self) -> int:
+        """Disc--disc collisions at the end of the run (not at the last sample)."""
+        return int(self.event_counts.get(EVENT_KINDS[0], 0))
 
     @property
     def collisions_per_second(self) -> float:
@@ -216,62 +240,229 @@ def _check_resumable(saved: SimulationConfig, wanted: SimulationConfig, path: Pa
         )
 
 
+def _check_extends(config: SimulationConfig, sim: Simulation, path: Path) -> None:
+    """A resume must have somewhere to go: the stop criteria lie ahead."""
+    if config.duration is not None and sim.time > config.duration:
+        raise UserInputError(
+            f"cannot resume {str(path)!r} to duration {config.duration:g}: the run is "
+            f"already at t = {sim.time:.6g}"
+        )
+    if config.collisions is not None and sim.collisions > config.collisions:
+        raise UserInputError(
+            f"cannot resume {str(path)!r} to {config.collisions} collisions: the run is "
+            f"already at {sim.collisions} collisions"
+        )
+    if (config.duration is not None and sim.time >= config.duration) or (
+        config.collisions is not None and sim.collisions >= config.collisions
+    ):
+        raise UserInputError(
+            f"{str(path)!r} is finished (t = {sim.time:.6g}, {sim.collisions} collisions); "
+            "extend it with a larger --duration or --collisions"
+        )
+
+
+#: Bytes of memory a sample and a snapshot's disc take while the run keeps them,
+#: rounded up from tracemalloc (two species): a sample 670 kept, 840 at the
+#: peak of a checkpoint's copy; a disc of a snapshot 36 kept, twice that while
+#: a checkpoint copies the snapshots.
+SAMPLE_BYTES = 1000
+SNAPSHOT_DISC_BYTES = 80
+#: Share of this machine's memory a run's samples and snapshots may take; a
+#: run that reaches it stops with its checkpoint saved and a clear error.
+MEMORY_FRACTION = 0.5
+
+
+def physical_memory() -> int:
+    """Bytes of RAM of this machine (0 if unknown)."""
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def memory_budget(config: SimulationConfig) -> tuple[int, int]:
+    """``(samples, snapshots)`` a run may keep in memory: together at most
+    :data:`MEMORY_FRACTION` of this machine's memory (estimated with
+    :data:`SAMPLE_BYTES` and :data:`SNAPSHOT_DISC_BYTES`; unbounded if the
+    memory is unknown).  The snapshots get the share their interval asks for."""
+    limit = physical_memory() * MEMORY_FRACTION
+    if not limit:
+        return np.iinfo(np.int64).max, np.iinfo(np.int64).max
+    frame = config.n_discs * SNAPSHOT_DISC_BYTES
+    if config.snapshot_interval is None:
+        return int(limit // SAMPLE_BYTES), 0
+    # samples and frames grow in the ratio of their intervals
+    per_time = SAMPLE_BYTES / config.sample_interval + frame / config.snapshot_interval
+    span = limit / per_time
+    return int(span / config.sample_interval), int(span / config.snapshot_interval)
+
+
+def _memory_full(config: SimulationConfig, samples: int, frames: int, sim: Simulation,
+                 path: Path | None) -> OutputError:
+    kept = "its checkpoint is saved in " + str(path) if path is not None else "nothing saved"
+    return OutputError(
+        f"stopped at t = {sim.time:.6g}: the run keeps {samples} samples "
+        f"(sample_interval = {config.sample_interval:g}, --sample-interval)"
+        + (f" and {frames} snapshots of {config.n_discs} discs (--snapshot-interval)"
+           if frames else "")
+        + f" in memory, {MEMORY_FRACTION:.0%} of this machine's; {kept}; sample less "
+        "often (a new run) or continue it in a fork"
+    )
+
+
+def default_command() -> str:
+    """The command line of this process, as the shell would show it."""
+    argv = list(sys.argv)
+    if argv and argv[0].endswith("granular-clock"):
+        argv[0] = "granular-clock"
+    return shlex.join(argv) if argv else "python"
+
+
+def history_entry(action: str, *, command: str | None, sim: Simulation,
+                  source: Path | None = None) -> dict[str, Any]:
+    """One writer of a run file: ``action`` (``start``, ``resume``, ``fork``),
+    ``package_version``, ``command``, ``started`` (UTC, ISO 8601), ``host``,
+    ``pid``, the run's ``t`` and ``collisions`` when it took over, and for a
+    fork the ``source`` file."""
+    from datetime import UTC, datetime
+
+    entry: dict[str, Any] = {
+        "action": action,
+        "package_version": __version__,
+        "command": default_command() if command is None else command,
+        "started": datetime.now(UTC).isoformat(timespec="seconds"),
+        "host": os.uname().nodename,
+        "pid": os.getpid(),
+        "t": sim.time,
+        "collisions": sim.collisions,
+    }
+    if source is not None:
+        entry["source"] = str(source)
+    return entry
+
+
 def simulate(
     config: SimulationConfig,
     *,
     out: str | Path | None = None,
-    resume: bool = False,
+    resume: bool | str | Path = False,
     progress: ProgressCallback | None = None,
     handle_signals: bool = True,
+    overwrite: bool = True,
+    command: str | None = None,
 ) -> RunResult:
     """Run ``config`` to its stop condition (``duration`` and/or ``collisions``).
+
+    The run's life (documented in ``docs/files.md``, "Run lifecycle"): the
+    output is checked before the first collision (folder, name, permission,
+    :func:`granular_clock.io.preflight.check_output`), the run file is locked
+    for the whole run (a second writer is refused), it is rewritten atomically
+    at every checkpoint, on interruption and at the end, and every writer adds an
+    entry to its ``history`` (package version and command line).
 
     Parameters
     ----------
     config : SimulationConfig
     out : path, optional
-        Run file (HDF5, layout in the README).  Written atomically at every
+        Run file (HDF5, layout in ``docs/files.md``).  Written atomically at every
         checkpoint (every ``config.checkpoint_interval`` wall seconds), on
         interruption and at the end; a kill never corrupts what was written.
-    resume : bool
-        Continue the run saved in ``out`` from its checkpoint.  Its configuration
-        must equal ``config`` except for ``duration``, ``collisions`` and
-        ``checkpoint_interval`` (so a finished run can also be extended).
+    resume : bool or path
+        ``True``: continue the run saved in ``out`` from its checkpoint.  A path
+        other than ``out``: continue the run saved there into ``out`` (a fork;
+        the source is not changed).  The saved configuration must equal
+        ``config`` except for ``duration``, ``collisions`` and
+        ``checkpoint_interval``, and the stop criteria must lie ahead of the
+        saved state (so a finished run can be extended, not rewritten).
     progress : callable, optional
-        Called as ``progress(time, collisions)`` after each chunk of work.
+        Called as ``progress(time, collisions)`` after each call into the
+        compiled loop (at least every ~0.5 s of wall time).
     handle_signals : bool
         Catch SIGINT/SIGTERM, save a checkpoint, then raise :class:`RunInterrupted`.
+    overwrite : bool
+        Whether a new run may replace an existing ``out`` (the command line's
+        ``--overwrite``; ``True`` for the Python API).
+    command : str, optional
+        Command line recorded in the file's history (default: this process's).
 
     Returns
     -------
     RunResult
+
+    Raises
+    ------
+    UserInputError
+        Before any work: a bad output, a locked file, a resume that contradicts
+        the file or goes nowhere.
+    OutputError
+        A checkpoint that cannot be written (full disk...); the file keeps its
+        last good state.
     """
+    from granular_clock.io.preflight import OutputLock, check_output
+
     path = None if out is None else Path(out)
-    recorder = _Recorder(len(config.species))
-    if resume:
+    if resume is not False and resume is not True:
+        source: Path | None = Path(resume)
+    elif resume:
         if path is None:
             raise UserInputError("resume needs the run file (out) to continue from")
+        source = path
+    else:
+        source = None
+    forking = False
+    if source is not None and path is not None and source != path:
+        forking = not (path.exists() and source.exists() and os.path.samefile(source, path))
+    if path is not None:
+        check_output(path, overwrite=overwrite or (source is not None and not forking),
+                     must_exist=source is not None and not forking)
+    lock = OutputLock(path) if path is not None else None
+    if lock is not None:
+        lock.acquire()
+    try:
+        return _simulate_locked(config, path, source, forking, progress, handle_signals,
+                                command)
+    finally:
+        if lock is not None:
+            lock.release()
+
+
+def _simulate_locked(
+    config: SimulationConfig,
+    path: Path | None,
+    source: Path | None,
+    forking: bool,
+    progress: ProgressCallback | None,
+    handle_signals: bool,
+    command: str | None,
+) -> RunResult:
+    recorder = _Recorder(len(config.species))
+    if source is not None:
         from granular_clock.io import read_run
 
-        saved = read_run(path, load_checkpoint=True)
+        saved = read_run(source, load_checkpoint=True)
         if saved.checkpoint is None or saved.checkpoint_meta is None:
-            raise FileFormatError(f"{str(path)!r} holds no checkpoint to resume from")
-        _check_resumable(saved.config, config, path)
+            raise FileFormatError(f"{str(source)!r} holds no checkpoint to resume from")
+        _check_resumable(saved.config, config, source)
         sim = Simulation(config, state=saved.checkpoint)
+        _check_extends(config, sim, source)
         recorder.restore(saved.timeseries, saved.snapshots)
         next_sample = int(saved.checkpoint_meta["next_sample"])
         next_snapshot = int(saved.checkpoint_meta["next_snapshot"])
-        if config.duration is not None and sim.time > config.duration:
-            raise UserInputError(
-                f"cannot resume {str(path)!r} to duration {config.duration:g}: the run is "
-                f"already at t = {sim.time:.6g}"
-            )
+        history = list(saved.attrs.get("history") or [])
+        if not history:  # a file from before the history: its writer as far as known
+            history = [{"action": "start", "package_version": saved.package_version,
+                        "command": None}]
+        if saved.package_version != __version__:
+            log.warning("%s was written by granular_clock %s; continuing it with %s "
+                        "(recorded in its history)", source, saved.package_version,
+                        __version__)
+        history.append(history_entry("fork" if forking else "resume", command=command, sim=sim,
+                                     source=source if forking else None))
     else:
-        if path is not None and not path.parent.exists():
-            raise UserInputError(f"output folder {str(path.parent)!r} does not exist")
         sim = Simulation(config)
         next_sample = 0
         next_snapshot = 0
+        history = [history_entry("start", command=command, sim=sim)]
 
     dt = config.sample_interval
     t_end = math.inf if config.duration is None else config.duration
@@ -285,20 +476,29 @@ def simulate(
             return
         from granular_clock.io import write_run
 
-        write_run(
-            path,
-            config=config,
-            timeseries=recorder.timeseries(),
-            final={**sim.final_arrays(), "t": sim.time},
-            snapshots=recorder.snapshots(),
-            checkpoint=sim.state_dict(),
-            checkpoint_meta={"next_sample": next_sample, "next_snapshot": next_snapshot,
-                             "package_version": __version__},
-            complete=complete,
-            extra_attrs={"stopped_by": stopped_by} if complete else None,
-        )
+        try:
+            write_run(
+                path,
+                config=config,
+                timeseries=recorder.timeseries(),
+                final={**sim.final_arrays(), "t": sim.time},
+                snapshots=recorder.snapshots(),
+                checkpoint=sim.state_dict(),
+                checkpoint_meta={"next_sample": next_sample, "next_snapshot": next_snapshot,
+                                 "package_version": __version__},
+                complete=complete,
+                extra_attrs={"history": history, "final_collisions": sim.collisions,
+                             **({"stopped_by": stopped_by} if complete else {})},
+            )
+        except OSError as exc:
+            kept = "its last checkpoint is kept" if path.exists() else "nothing was written"
+            raise OutputError(
+                f"cannot write the run file {str(path)!r} ({exc.strerror or exc}); {kept}"
+            ) from exc
 
     stopped_by = ""
+    events = FIRST_CALL_EVENTS
+    max_samples, max_frames = memory_budget(config)
     flag = _SignalFlag() if handle_signals else None
     try:
         if flag is not None:
@@ -313,11 +513,17 @@ def simulate(
             target = min(t_sample, t_snap)
             if target > t_end:
                 target = t_end
-            # run to the target in chunks
+            # run to the target in calls of bounded wall time
             out_of_budget = False
             while sim.time < target:
-                limit = min(budget, sim.collisions + CHUNK_COLLISIONS)
-                hit = sim.advance(target, max_collisions=limit)
+                call_started = _time.perf_counter()
+                status = sim.step(target, max_collisions=budget, max_events=events)
+                now = _time.perf_counter()
+                if status != STOPPED_BY_TIME and status != STOPPED_BY_COLLISIONS:
+                    # the whole budget was used: aim the next call at CALL_SECONDS
+                    rate = events / max(now - call_started, 1e-6)
+                    events = int(min(max(rate * CALL_SECONDS, MIN_CALL_EVENTS),
+                                     MAX_CALL_EVENTS))
                 if progress is not None:
                     progress(sim.time, sim.collisions)
                 if flag is not None and flag.signum is not None:
@@ -326,22 +532,29 @@ def simulate(
                         f"interrupted at t = {sim.time:.6g} after {sim.collisions} collisions",
                         flag.signum, path,
                     )
-                now = _time.perf_counter()
                 if path is not None and now - last_checkpoint >= config.checkpoint_interval:
                     save(False)
-                    last_checkpoint = now
-                if hit and sim.collisions >= budget:
+                    last_checkpoint = _time.perf_counter()
+                if status == STOPPED_BY_COLLISIONS:
                     out_of_budget = True
                     break
-                if not hit:
+                if status == STOPPED_BY_TIME:
                     break
             if out_of_budget:
                 stopped_by = "collisions"
                 break
             if target == t_sample and t_sample <= t_end:
+                if len(recorder.t) >= max_samples:
+                    save(False)
+                    raise _memory_full(config, len(recorder.t), len(recorder.snap_t), sim,
+                                       path)
                 recorder.sample(sim)
                 next_sample += 1
             if target == t_snap and t_snap <= t_end:
+                if len(recorder.snap_t) >= max_frames:
+                    save(False)
+                    raise _memory_full(config, len(recorder.t), len(recorder.snap_t), sim,
+                                       path)
                 recorder.snapshot(sim)
                 next_snapshot += 1
             if sim.time >= t_end:
@@ -362,4 +575,70 @@ def simulate(
         wall_seconds=wall,
         collisions_this_session=sim.collisions - start_collisions,
         event_counts=sim.event_counts,
+        history=history,
     )
+
+
+#: Config fields that may differ between a planned run and its file when
+#: :func:`run_or_read` picks the file up (wall-clock only).
+IGNORED_WHEN_PICKING_UP = ("checkpoint_interval",)
+
+
+def file_state(path: Path, config: SimulationConfig) -> str:
+    """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file.
+
+    A torn or unreadable file (the first write of a killed run) counts as
+    missing; a file of another configuration is refused (:class:`UserInputError`),
+    never overwritten.
+    """
+    if not path.exists():
+        return "missing"
+    from granular_clock.io import read_root_attrs
+
+    try:
+        attrs = read_root_attrs(path)
+        saved = SimulationConfig.from_json(attrs["config"])
+    except (FileFormatError, OSError, KeyError, ValueError):
+        return "missing"
+    a = {k: v for k, v in saved.to_dict().items() if k not in IGNORED_WHEN_PICKING_UP}
+    b = {k: v for k, v in config.to_dict().items() if k not in IGNORED_WHEN_PICKING_UP}
+    if a != b:
+        diffs = [k for k in a if a[k] != b.get(k)]
+        raise UserInputError(
+            f"{str(path)!r} holds a run of another configuration ({', '.join(diffs[:4])} "
+            "differ); remove it or use another output folder"
+        )
+    return "complete" if bool(attrs.get("complete")) else "checkpoint"
+
+
+def run_or_read(
+    config: SimulationConfig,
+    path: str | Path,
+    *,
+    progress: ProgressCallback | None = None,
+    handle_signals: bool = True,
+    command: str | None = None,
+) -> tuple[str, RunResult | Any]:
+    """The one run-or-resume of sweeps and ``reproduce``: bring ``path`` to the end
+    of ``config``'s run.
+
+    A complete file of this configuration is read back, one with only a
+    checkpoint is resumed, a missing (or torn) one is started; a file of another
+    configuration is refused.  Runs go through :func:`simulate`, so they have its
+    preflight, lock, history and signal handling.
+
+    Returns
+    -------
+    (status, run)
+        ``status`` is ``"read"`` (``run`` a :class:`~granular_clock.io.RunData`),
+        ``"resumed"`` or ``"run"`` (``run`` a :class:`RunResult`).
+    """
+    path = Path(path)
+    state = file_state(path, config)
+    if state == "complete":
+        from granular_clock.io import read_run
+
+        return "read", read_run(path)
+    result = simulate(config, out=path, resume=state == "checkpoint", progress=progress,
+                      handle_signals=handle_signals, overwrite=True, command=command)
+    return ("resumed" if state == "checkpoint" else "run"), result

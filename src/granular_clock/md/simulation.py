@@ -21,6 +21,7 @@ from granular_clock.errors import FileFormatError
 from granular_clock.md import engine, layout
 from granular_clock.md.cells import build_levels, level_cells, pack_grid
 from granular_clock.md.initial import maxwell_velocities, place_discs
+from granular_clock.md.queue import new_tree, tree_build
 from granular_clock.md.rng import seed_state
 from granular_clock.md.state import (
     DYNAMIC_ARRAYS,
@@ -38,6 +39,11 @@ EVENT_KINDS = engine.EVENT_KINDS
 #: bounce rate of a disc resting on a fixed point under gravity.  See
 #: :mod:`granular_clock.md.engine`.
 REST_GAP = 1e-9
+
+#: Return values of :meth:`Simulation.step`.
+STOPPED_BY_TIME = 0
+STOPPED_BY_COLLISIONS = 1
+STOPPED_BY_EVENTS = 2
 
 
 class Simulation:
@@ -215,6 +221,8 @@ class Simulation:
         ):
             raise FileFormatError("saved state holds other discs than the configuration")
         problem = check_cell_lists(saved, self._level_cells(saved["idisc"]))
+        if problem is None:
+            problem = _check_queue(saved)
         if problem is not None:
             raise FileFormatError(f"saved state is not usable: {problem}")
         return running_state(saved)
@@ -265,15 +273,33 @@ class Simulation:
         """Run until time ``t_stop`` or until ``max_collisions`` disc--disc collisions in
         total (not counting from now).  Returns ``True`` if the collision budget
         stopped it."""
+        while True:
+            status = self.step(t_stop, max_collisions)
+            if status != STOPPED_BY_EVENTS:
+                return status == STOPPED_BY_COLLISIONS
+
+    def step(
+        self, t_stop: float, max_collisions: int | None = None, max_events: int | None = None
+    ) -> int:
+        """One call into the compiled loop: run until time ``t_stop``, ``max_collisions``
+        disc--disc collisions in total, or ``max_events`` more events of any kind,
+        whichever comes first.
+
+        Returns :data:`STOPPED_BY_TIME` (0), :data:`STOPPED_BY_COLLISIONS` (1) or
+        :data:`STOPPED_BY_EVENTS` (2; the clock is then at the last event, before
+        ``t_stop``).  The event budget bounds the wall time of the call whatever
+        the dynamics, so a caller serves signals and progress in time.
+        """
         if t_stop < self.time:
             raise ValueError(f"t_stop must be >= the current time {self.time}, got {t_stop}")
-        limit = np.iinfo(np.int64).max if max_collisions is None else int(max_collisions)
+        big = np.iinfo(np.int64).max
+        limit = big if max_collisions is None else int(max_collisions)
+        events = big if max_events is None else int(max_events)
         s = self.state
-        status = engine.run_events(
-            float(t_stop), limit, s["fdisc"], s["idisc"], s["heads"], s["tree"], s["tree_t"],
-            s["rng"], s["counts"], s["clock"], self.fp, self.grid, self._scratch,
-        )
-        return status == 1
+        return int(engine.run_events(
+            float(t_stop), limit, events, s["fdisc"], s["idisc"], s["heads"], s["tree"],
+            s["tree_t"], s["rng"], s["counts"], s["clock"], self.fp, self.grid, self._scratch,
+        ))
 
     # -- measuring ---------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:
@@ -330,6 +356,21 @@ class Simulation:
         """Copies of the dynamic arrays, in their saved form (a checkpoint: see
         :mod:`granular_clock.md.state`)."""
         return saved_state(self.state, self.mass)
+
+
+def _check_queue(saved: dict[str, np.ndarray]) -> str | None:
+    """``None`` if the saved event queue is the tournament tree of the discs' event
+    times (it always is, bit for bit: every node holds the winner of its
+    children), else what is wrong.  A damaged queue (a zeroed ``tree``) would
+    otherwise send the loop round one disc for ever."""
+    ev_t = np.ascontiguousarray(saved["fdisc"][:, layout.FDISC_NAMES.index("ev_t")])
+    tree, tree_t = new_tree(ev_t.shape[0])
+    if tree.shape != saved["tree"].shape:
+        return f"the event queue has {saved['tree'].shape[0]} nodes, expected {tree.shape[0]}"
+    tree_build(tree, tree_t, ev_t)
+    if not (np.array_equal(tree, saved["tree"]) and np.array_equal(tree_t, saved["tree_t"])):
+        return "the event queue (tree, tree_t) does not match the discs' events (damaged)"
+    return None
 
 
 def _max_overlap(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:

@@ -81,6 +81,27 @@ def check_state(y0: ArrayLike | None) -> NDArray[np.float64]:
     return y
 
 
+#: Most samples (times x realisations) a model run may hold: 4 float64 a sample,
+#: so 3.2 GB; a larger request is refused before anything is allocated.
+MAX_MODEL_SAMPLES = 100_000_000
+
+
+def _check_size(t_end: float, dt_sample: float, n_realisations: int) -> None:
+    try:
+        samples = (float(t_end) / float(dt_sample) + 1.0) * n_realisations
+    except (TypeError, ValueError, ZeroDivisionError):
+        return  # the integrators report bad values by name
+    if math.isfinite(samples) and samples <= MAX_MODEL_SAMPLES:
+        return
+    if not (float(t_end) > 0 and float(dt_sample) > 0):
+        return
+    raise UserInputError(
+        f"t_end = {t_end:g} with dt_sample = {dt_sample:g} (x {n_realisations} "
+        f"realisations) makes {samples:.3g} samples, {samples * 32 / 1e9:.3g} GB; at most "
+        f"{MAX_MODEL_SAMPLES:.0e}: give a larger --dt-sample or a smaller --t-end"
+    )
+
+
 def integrate_deterministic(
     params: ModelParams,
     t_end: float,
@@ -181,6 +202,7 @@ def simulate_model(
         raise UserInputError(f"n_realisations must be a positive integer, got {n_realisations!r}")
     if n_realisations < 1:
         raise UserInputError(f"n_realisations must be a positive integer, got {n_realisations!r}")
+    _check_size(t_end, dt_sample, int(n_realisations))
     if D == 0.0:
         run = integrate_deterministic(params, t_end, y0=y0, dt_sample=dt_sample)
         if n_realisations == 1:

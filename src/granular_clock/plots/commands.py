@@ -28,6 +28,8 @@ def register(subparsers: Any) -> None:
                    help="thin the frames evenly to at most this many")
     p.add_argument("--dpi", type=float, default=80.0, help="resolution of the frames (80)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing output file (otherwise refused)")
     p.set_defaults(handler=animate_command)
 
     from granular_clock.reproduce import PRESETS
@@ -64,15 +66,22 @@ def register(subparsers: Any) -> None:
 def animate_command(args: argparse.Namespace) -> int:
     from granular_clock.errors import UserInputError
     from granular_clock.io import read_run
-    from granular_clock.plots.animation import animate_run
+    from granular_clock.io.preflight import check_output
+    from granular_clock.plots.animation import FORMATS, animate_run
 
+    for flag, value, low in (("--dpi", args.dpi, 0.0), ("--fps", args.fps, 0.0)):
+        if not value > low or value != value or value == float("inf"):
+            raise UserInputError(f"{flag} must be a positive number, got {value}")
+    if args.every < 1:
+        raise UserInputError(f"--every must be a positive integer, got {args.every}")
+    out = Path(args.out) if args.out else Path(args.run).with_suffix(".gif")
+    check_output(args.out or out, overwrite=args.overwrite, suffixes=FORMATS)
     run = read_run(args.run)
     if run.snapshots is None or len(run.snapshots["t"]) == 0:
         raise UserInputError(
             f"{args.run!r} holds no snapshots; simulate it with --snapshot-interval "
             "(e.g. granular-clock simulate --snapshot-interval 50 ...)"
         )
-    out = Path(args.out) if args.out else Path(args.run).with_suffix(".gif")
     import matplotlib
 
     matplotlib.use("Agg")
