@@ -11,7 +11,7 @@ SRC_HASH := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) 2>/dev/null | 
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(SRC_HASH)
 export MPLBACKEND := Agg
 
-.PHONY: run test lint bench clean
+.PHONY: run test lint bench mutants clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,14 +25,20 @@ run: $(STAMP)
 	$(BIN)/granular-clock analyze runs/default.h5
 
 test: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks mutation
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks mutation
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/engine.py
+
+# not part of `make test`: every deliberate bug of mutation/mutants/*.toml against the tests
+# meant to catch it (docs/testing.md); about half an hour on 2 cores
+mutants: $(STAMP)
+	mkdir -p runs
+	$(BIN)/python mutation/run.py --markdown runs/mutants.md --json runs/mutants.json
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
