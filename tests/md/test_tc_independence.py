@@ -43,13 +43,16 @@ BUDGET = 12_000
 
 def stationary_series(t_c: float) -> dict[str, np.ndarray]:
     sim = Simulation(BASE.replace(t_c=t_c))
-    sim.advance(T0)
-    start = sim.event_counts
-    done = sim.collisions
+    n_start = int(round(T0 / INTERVAL))
     rows = []
-    for k in range(1, N_SAMPLES + 1):
-        stopped = sim.advance(T0 + k * INTERVAL, max_collisions=sim.collisions + BUDGET)
+    for k in range(1, n_start + N_SAMPLES + 1):
+        stopped = sim.advance(k * INTERVAL, max_collisions=sim.collisions + BUDGET)
         assert not stopped, f"t_c = {t_c}: over {BUDGET} collisions before t = {sim.time}"
+        if k == n_start:
+            start = sim.event_counts
+            done = sim.collisions
+        if k <= n_start:
+            continue
         s = sim.snapshot()
         rows.append([0.5 * np.mean(s["vx"] ** 2 + s["vy"] ** 2),
                      (sim.collisions - done) / INTERVAL, np.mean(s["y"])])
