@@ -1,8 +1,13 @@
-"""granular-clock model ...: JSON output and exit status 2 on bad input."""
+"""granular-clock model ...: JSON output and exit status 2 on bad input.
+
+The success paths of ``model run``, ``phase-diagram`` and ``noise`` against
+independent values are in test_cli_success.py.
+"""
 
 import json
 
 import pytest
+from model_reference import hopf_point
 
 from granular_clock.cli import main
 
@@ -18,12 +23,24 @@ def test_stability_json_lists_fixed_points_with_eigenvalue_pairs(tmp_path, capsy
 
 
 def test_bifurcation_json_has_hopf_lower_transition_and_branches(tmp_path, capsys):
+    """The Hopf point is checked against the independent one of model_reference.py
+    (bisection on eigenvalues of a finite-difference Jacobian, exact to ~1e-9: rel
+    1e-7).
+
+    REGRESSION VALUE, not independent: the lower transition ``A_c = 1.6107588`` is
+    the package's own earlier measurement (docs/model.md, "Numbers found",
+    ``locate_lower_transition`` with a bracket of width 1.5e-9); the window
+    [1.60, 1.62] only pins it to that measurement within the spacing of this coarse
+    9-point scan, it does not show that the value is right.
+    """
     assert main(["model", "bifurcation", "--R", "3", "--lam", "0.1", "--A-min", "1.55",
                  "--A-max", "1.95", "--n-A", "9", "--json", "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     sym = [h for h in data["hopf"] if h["branch"] == "symmetric"]
-    assert sym and 1.87 < sym[0]["A"] < 1.89 and sym[0]["omega"] > 0
-    assert 1.60 < data["lower_transition"]["A"] < 1.62
+    A_h, omega_h = hopf_point(3.0)
+    assert sym and sym[0]["A"] == pytest.approx(A_h, rel=1e-7)
+    assert sym[0]["omega"] == pytest.approx(omega_h, rel=1e-7)
+    assert 1.60 < data["lower_transition"]["A"] < 1.62  # regression value (docstring)
     assert data["lower_transition"]["kind"] in ("homoclinic", "SNIC", "fold")
     assert {"A", "regime", "amplitude_n", "amplitude_m", "period"} <= set(data["branches"][0])
     assert (tmp_path / "bifurcation.csv").exists()

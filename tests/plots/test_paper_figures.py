@@ -59,7 +59,10 @@ def test_fig2b_shows_simulation_beside_the_model():
     assert len(ax_sim.get_lines()) >= 2 and len(ax_model.get_lines()) >= 2
     assert "0.58" in ax_sim.get_title()
     assert all(v in ax_model.get_title() for v in ("0.1", "R = 3", "1.67"))
-    # the model oscillates at A = 1.67 (periodic regime): n spans most of [0, 1]
+    # the model oscillates at A = 1.67 (periodic regime): n spans most of [0, 1].
+    # Regression value: amplitude_n = 0.363 (ptp 0.73) is the package's own
+    # measurement (docs/model.md); the trajectory itself is checked against an
+    # independent integration in tests/model/test_cli_success.py.
     assert np.ptp(model_run.n[model_run.t > 100]) > 0.5
 
 
