@@ -1,5 +1,6 @@
 """Runs, checkpoints and resume: the trajectory is independent of interruptions."""
 
+import math
 import os
 import signal
 import subprocess
@@ -79,39 +80,49 @@ SMALL_FLAGS = ["--n-small", "120", "--n-big", "24", "--size-ratio", "4", "--W", 
                "--quiet"]
 
 
-def _wait_for_checkpoint(path: Path, proc: subprocess.Popen, timeout: float = 120.0) -> None:
+def _wait_for_checkpoint(path: Path, proc: subprocess.Popen, t_min: float,
+                         timeout: float = 120.0) -> None:
+    """Return once the checkpoint in ``path`` has reached simulated time ``t_min``.
+
+    The signal condition is simulated time, read from the file; ``timeout`` only
+    guards against a hung child and never decides the outcome of a passing run.
+    """
     start = time.time()
     while time.time() - start < timeout:
         if path.exists():
             try:
                 data = read_run(path)
             except ValueError:
-                data = None
-            if data is not None and data.n_samples > 5:
+                data = None  # not written yet (the write itself is atomic)
+            if data is not None and float(data.final["t"]) >= t_min:
                 return
         if proc.poll() is not None:
             raise AssertionError(f"simulation ended early: {proc.returncode}")
-        time.sleep(0.2)
-    raise AssertionError("no checkpoint appeared")
+        time.sleep(0.05)
+    raise AssertionError(f"no checkpoint at t >= {t_min} appeared")
 
 
 @pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM])
 def test_killed_run_resumes_to_the_uninterrupted_trajectory(tmp_path, signum):
-    # The victim must be stopped before it reaches `duration`: it is signalled at
-    # its first checkpoint with a few samples (checkpoints every 0.05 s of wall
-    # time, about t = 100-800 on this small system), far below 6000.
-    duration = "6000"
-    reference = tmp_path / "reference.h5"
-    assert main(["simulate", *SMALL_FLAGS, "--duration", duration, "--out", str(reference)]) == 0
+    """A run killed (SIGKILL) or stopped (SIGTERM) mid-way resumes to the uninterrupted
+    trajectory, bit for bit.
+
+    No wall-clock assumption: the victim runs without end (``--duration 1e9``) and
+    checkpoints after every chunk of compiled work (``--checkpoint-interval 1e-6``
+    s, i.e. at every sample, t = 2, 4, ...); it is signalled once the checkpoint in
+    its file reports simulated time ``t >= 20``.  However far it got before the
+    signal landed, the reference is run *afterwards* to ``t_saved + 30``, so the
+    comparison always covers 30 time units after the resume point.
+    """
     victim = tmp_path / "victim.h5"
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(
-        _cli(*SMALL_FLAGS, "--duration", "1e9", "--checkpoint-interval", "0.05",
+        _cli(*SMALL_FLAGS, "--duration", "1e9", "--checkpoint-interval", "1e-6",
              "--out", str(victim)),
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
     try:
-        _wait_for_checkpoint(victim, proc)
+        _wait_for_checkpoint(victim, proc, t_min=20.0)
         proc.send_signal(signum)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -120,13 +131,20 @@ def test_killed_run_resumes_to_the_uninterrupted_trajectory(tmp_path, signum):
     if signum == signal.SIGTERM:
         assert proc.returncode == 128 + signal.SIGTERM
         assert "checkpoint saved" in err
+    else:
+        assert proc.returncode == -signal.SIGKILL
     saved = read_run(victim)
     assert not saved.complete
-    assert float(saved.final["t"]) < float(duration), "killed too late for the comparison"
+    t_saved = float(saved.final["t"])
+    assert t_saved >= 20.0
+    duration = str(2.0 * math.ceil(t_saved / 2.0) + 30.0)
+    reference = tmp_path / "reference.h5"
+    assert main(["simulate", *SMALL_FLAGS, "--duration", duration, "--out", str(reference)]) == 0
     # resume with the reference's duration: the trajectory must be the same
     assert main(["simulate", "--resume", str(victim), "--duration", duration, "--quiet"]) == 0
     a, b = read_run(reference), read_run(victim)
     assert b.complete
+    assert float(a.final["t"]) == float(b.final["t"]) == float(duration)
     for key in ("t", "n_left", "temperature", "collisions"):
         np.testing.assert_array_equal(a.timeseries[key], b.timeseries[key])
     for key in ("x", "y", "vx", "vy"):

@@ -20,6 +20,7 @@ from model_reference import (
 
 from granular_clock.model import ModelParams, eggers_fixed_points, jacobian, rhs
 from granular_clock.model.continuation import symmetric_bifurcations
+from granular_clock.model.eggers import eggers_rhs, eggers_slope
 from granular_clock.model.equations import symmetric_reduced_matrix
 from granular_clock.model.kernels import field4
 
@@ -81,10 +82,21 @@ def test_hopf_and_pitchfork_points_are_the_reference_ones(R):
 @pytest.mark.parametrize("A", [0.3, 0.45, 0.8])
 def test_eggers_fixed_points_solve_the_reference_equation(A):
     """Eggers's one-species model dn/dt = -n F(n) + (1-n) F(1-n), F(n) = exp(-n^2/A),
-    written here: every fixed point reported is a root (to 1e-10), and its
-    stability is the sign of the reference slope (central difference)."""
+    written here: the package's field and slope are the reference's (the slope
+    against central differences, h = 1e-6: error ~1e-10), every fixed point
+    reported is a root (to 1e-10), and its stability is the sign of the slope.
+
+    The field itself must be compared: F(n) = exp(-n/A) instead of exp(-n^2/A)
+    multiplies dn/dt by the positive factor exp((n - n^2 - 1/4)/A) and leaves every
+    fixed point, and the sign of every slope there, unchanged.
+    """
     def f(n):
         return -n * np.exp(-n * n / A) + (1 - n) * np.exp(-(1 - n) ** 2 / A)
+
+    grid = np.linspace(0.0, 1.0, 41)
+    np.testing.assert_allclose(eggers_rhs(grid, A), f(grid), rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(eggers_slope(grid, A), (f(grid + 1e-6) - f(grid - 1e-6)) / 2e-6,
+                               rtol=1e-7, atol=1e-8)
 
     points = eggers_fixed_points(A)
     assert len(points) == (3 if A < 0.5 else 1)
