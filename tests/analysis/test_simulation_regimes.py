@@ -6,12 +6,13 @@ From the paper's Fig. 1a start (small discs in L, big in R):
   the two halves exchange discs in a few time units and the fractions settle at
   1/2 with binomial noise: homogeneous;
 - at ``gamma = 0.2`` the 500 small discs stay packed in box L (they cannot climb
-  the partition): a stationary asymmetric state.
+  the partition): a stationary asymmetric state;
+- at ``gamma = 0.7``, inside the clock window, the clock ticks: periodic.
 """
 
 import pytest
 
-from granular_clock.analysis import analyze_signal
+from granular_clock.analysis import analyze_signal, regime_criteria
 from granular_clock.config import SimulationConfig
 from granular_clock.md.run import simulate
 
@@ -38,3 +39,49 @@ def test_short_run_at_low_gamma_is_asymmetric():
     summary = run_and_analyze(0.2, 2000.0)
     assert summary["regime"] == "asymmetric"
     assert summary["asymmetry_amplitude"]["small"] > 0.3
+
+
+def test_run_in_the_clock_window_is_periodic():
+    """gamma = 0.7 is inside the clock window 0.40-0.90 of the README's sweep: 20000
+    time units (8.6 million collisions, ~10 s) from the Fig. 1a start hold about
+    ten cycles after the transient.
+
+    Measured for this seed (the margins the test has): both species oscillate with
+    an autocorrelation dip of -0.74 (threshold -0.4), 10 cycles (at least 6), cycle
+    CV 0.16 (at most 0.5), amplitudes 0.19 / 0.30 (at least 0.1).  A broken clock
+    (no exchange through the partition, no segregation, a wrong floor temperature)
+    gives no oscillation at all: homogeneous or asymmetric.
+
+    REGRESSION VALUE: the period window [1000, 2500] brackets the README's 1660 at
+    gamma = 0.70 (the package's own sweep, not an independent value) with room for
+    the 15-30 % cycle-to-cycle wander; measured 1550 for this seed.
+    """
+    config = SimulationConfig(gamma=0.7, duration=20000.0, sample_interval=5.0, seed=1)
+    result = simulate(config, handle_signals=False)
+    ts = result.timeseries
+    criteria = regime_criteria(ts["t"], ts["n_left"])
+    assert criteria.regime == "periodic", criteria
+    for species in criteria.species:
+        assert species.oscillating and species.cycles >= 6
+        assert 1000.0 < species.peak_period < 2500.0  # regression window (docstring)
+
+
+def test_run_at_the_lower_end_of_the_clock_window_is_intermittent():
+    """gamma = 0.38, just above gamma** ~ 0.37 (README: intermittent at 0.36, periodic
+    from 0.40): 20000 time units (9.1 million collisions, ~10 s) from the Fig. 1a
+    start.  The small discs swing between the two boxes and stay for thousands of
+    time units, with no regular period.
+
+    Measured for this seed (the margins): small discs' A_asym 0.24 (threshold 0.15)
+    with 3 side switches (at least 1), mean offset 0.07 (an asymmetric state needs
+    0.15); 1-2 cycles, far from the 6 of a clock.  A broken engine that freezes
+    the mixture (asymmetric) or keeps it mixed (homogeneous) fails.
+    """
+    config = SimulationConfig(gamma=0.38, duration=20000.0, sample_interval=5.0, seed=1)
+    result = simulate(config, handle_signals=False)
+    ts = result.timeseries
+    criteria = regime_criteria(ts["t"], ts["n_left"])
+    assert criteria.regime == "intermittent", criteria
+    small = criteria.species[0]
+    assert small.asymmetry_amplitude >= 0.15 and small.switches >= 1
+    assert not small.oscillating
