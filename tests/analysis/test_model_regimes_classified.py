@@ -1,21 +1,17 @@
 """Model runs of known regime are classified correctly (lam = 0.1, R = 3).
 
 A = 1.67 is the paper's periodic example; A = 3 (far above the Hopf point) relaxes
-to the symmetric state; A = 1 (far below) to an asymmetric fixed point (found with
-the model: offsets ~0.5 and ~0.45 of n and m).  Deterministic runs, n_left = y[:, :2].
+to the symmetric state; A = 1 (far below the lower transition A_c = 1.61 of
+docs/model.md) to an asymmetric fixed point (offsets ~0.5 and ~0.45 of n and m: a
+regression value, the package's own model run, not an independent one).  The
+symmetric state's stability above the Hopf point, and the Hopf point, are checked independently
+in tests/model/test_cli_success.py.  Deterministic runs, n_left = y[:, :2].
 """
 
 import pytest
 
-try:
-    from granular_clock.model import ModelParams, simulate_model
-except ImportError:  # the model package is being written concurrently
-    pytest.skip(
-        "granular_clock.model does not export ModelParams, simulate_model yet",
-        allow_module_level=True,
-    )
-
 from granular_clock.analysis import classify
+from granular_clock.model import ModelParams, simulate_model
 
 
 @pytest.mark.parametrize(
