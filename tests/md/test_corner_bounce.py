@@ -26,9 +26,12 @@ W = H = 20.0
 WALL_H = 10.0
 
 
-def single_disc(g: float) -> Simulation:
+ALPHAS = [1.0, 0.5]
+
+
+def single_disc(g: float, alpha: float) -> Simulation:
     config = SimulationConfig(
-        species=(Species("disc", 1, 2 * R),), W=W, H=H, g=g, gamma=0.5, alpha=1.0,
+        species=(Species("disc", 1, 2 * R),), W=W, H=H, g=g, gamma=0.5, alpha=alpha,
         floor="elastic", duration=10.0,
     )
     return Simulation(config)
@@ -61,10 +64,11 @@ def assert_bounce(sim: Simulation, t_contact: float, contact, velocity_after) ->
     assert -1e-12 < gap < TOL
 
 
+@pytest.mark.parametrize("alpha", ALPHAS)
 @pytest.mark.parametrize("b", [0.0, 0.1, 0.5, 0.9, 0.99])
-def test_disc_dropped_on_partition_tip_bounces_about_the_contact_normal(b):
+def test_disc_dropped_on_partition_tip_bounces_about_the_contact_normal(b, alpha):
     g, y0 = 1.0, 15.3
-    sim = single_disc(g)
+    sim = single_disc(g, alpha)
     set_discs(sim, [W / 2 + b], [y0], [0.0], [0.0])
     # falling from rest at x = W/2 + b: contact when the centre is r from the corner
     y_contact = WALL_H + math.sqrt(R * R - b * b)
@@ -75,10 +79,11 @@ def test_disc_dropped_on_partition_tip_bounces_about_the_contact_normal(b):
     assert sim.geometry_violations()["partition"] < 0
 
 
-def test_vertical_bounces_on_the_tip_repeat_with_the_drop_period():
+@pytest.mark.parametrize("alpha", ALPHAS)
+def test_vertical_bounces_on_the_tip_repeat_with_the_drop_period(alpha):
     # b = 0: the disc bounces straight up to its starting height, period 2 t_contact
     g, y0 = 1.0, 15.3
-    sim = single_disc(g)
+    sim = single_disc(g, alpha)
     set_discs(sim, [W / 2], [y0], [0.0], [0.0])
     t_contact = math.sqrt(2 * (y0 - WALL_H - R) / g)
     sim.advance(10 * t_contact)  # contacts at 1, 3, 5, 7, 9 t_contact
@@ -91,11 +96,12 @@ def test_vertical_bounces_on_the_tip_repeat_with_the_drop_period():
     assert abs(snap["vy"][0]) < TOL
 
 
+@pytest.mark.parametrize("alpha", ALPHAS)
 @pytest.mark.parametrize("h", [0.2, 0.7])
-def test_disc_grazing_the_tip_without_gravity_reflects_specularly(h):
+def test_disc_grazing_the_tip_without_gravity_reflects_specularly(h, alpha):
     # g = 0: a straight flight leftwards at height wall_h + h, h < r
     speed, x0 = 2.0, 15.0
-    sim = single_disc(0.0)
+    sim = single_disc(0.0, alpha)
     set_discs(sim, [x0], [WALL_H + h], [-speed], [0.0])
     x_contact = W / 2 + math.sqrt(R * R - h * h)
     t_contact = (x0 - x_contact) / speed

@@ -9,7 +9,9 @@ This also pins the floor's velocity law: with the known mistake ``|N(0, sigma)|`
 for ``v_y`` a disc leaves the floor with mean energy ``T_G`` but arrives with
 ``3T/2`` (flux-weighted), so a dilute gas settles at ``T = 2/3 T_G``; this
 system, run with that mistake, settled at 0.73 ``T_G``, ~70 standard errors below
-the target.
+the target.  The discs start Maxwellian at ``T_G``, so a floor that kept the
+incoming ``v_x`` would not show here: ``test_floor_in_engine.py`` measures what
+discs leave the floor with, starting them cold.
 
 System: 60 discs of diameter 1 and mass 1, 12 of diameter 2 and mass 2, in a
 30 x 40 box with a partition of height 10 (low, so that discs cross often) at

@@ -34,21 +34,61 @@ def test_root_is_the_earliest_event_after_random_updates(n):
         assert (int(tree[1]), float(tree_t[1])) == _expected(times)
 
 
-def test_the_compiled_and_python_paths_agree():
-    rng = np.random.default_rng(3)
-    n = 37
-    times = rng.random(n)
-    compiled = new_tree(n)
-    python = new_tree(n)
-    tree_build(*compiled, times)
-    python_version(tree_build)(*python, times)
-    for _ in range(500):
+def _reference_tree(times: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """The whole queue as it must be, by brute force with numpy: the levels of the
+    1-based 4-ary heap are contiguous (the root at 1, its children at 2..5, ...,
+    the ``size`` leaves last, disc ``i`` at leaf ``i``), and every inner node holds
+    the earliest of the leaves below it, the lowest disc number on equal times
+    (``argmin`` takes the first of equal minima)."""
+    leaf_t = np.full(size, np.inf)
+    leaf_t[: times.size] = times
+    leaf_d = np.full(size, -1)
+    leaf_d[: times.size] = np.arange(times.size)
+    levels_t, levels_d = [leaf_t], [leaf_d]
+    span = 1  # leaves below a node of the current level
+    while levels_t[0].size > 1:
+        span *= 4
+        blocks_t = leaf_t.reshape(-1, span)
+        first = np.argmin(blocks_t, axis=1)
+        rows = np.arange(blocks_t.shape[0])
+        t = blocks_t[rows, first]
+        d = leaf_d.reshape(-1, span)[rows, first]
+        d[np.isinf(t)] = -2  # an all-inf subtree: any disc (or -1) may stand there
+        levels_t.insert(0, t)
+        levels_d.insert(0, d)
+    return np.concatenate([[-1], *levels_d]), np.concatenate([[np.inf], *levels_t])
+
+
+@pytest.mark.parametrize("path", ["compiled", "python"])
+@pytest.mark.parametrize("n", [1, 5, 16, 37, 300])
+def test_every_node_holds_the_earliest_event_below_it(n, path):
+    """After each of a series of updates (ties and ``inf`` common), every inner node
+    of the tree, not only the root, equals an independent brute-force reference:
+    a climb that stops early leaves a stale node above the changed leaf even when
+    the root happens to be right.  Both the compiled kernels and their Python
+    functions are checked against the reference (under ``NUMBA_DISABLE_JIT=1``
+    they are one function, and the reference still stands)."""
+    build = tree_build if path == "compiled" else python_version(tree_build)
+    update = tree_update if path == "compiled" else python_version(tree_update)
+    rng = np.random.default_rng(n + 100)
+    times = rng.integers(0, 6, n).astype(float)
+    tree, tree_t = new_tree(n)
+    base = (tree.shape[0] + 2) // 4
+    size = tree.shape[0] - base
+
+    def check():
+        ref_d, ref_t = _reference_tree(times, size)
+        np.testing.assert_array_equal(tree_t[1:], ref_t[1:])
+        known = ref_d[1:] != -2
+        np.testing.assert_array_equal(tree[1:][known], ref_d[1:][known])
+
+    build(tree, tree_t, times)
+    check()
+    for _ in range(400):
         i = int(rng.integers(n))
-        t = float(rng.random())
-        tree_update(*compiled, i, t)
-        python_version(tree_update)(*python, i, t)
-        np.testing.assert_array_equal(compiled[0], python[0])
-        np.testing.assert_array_equal(compiled[1], python[1])
+        times[i] = np.inf if rng.random() < 0.1 else float(rng.integers(0, 6))
+        update(tree, tree_t, i, times[i])
+        check()
 
 
 @pytest.mark.parametrize("interleaved", [False, True])

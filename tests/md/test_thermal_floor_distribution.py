@@ -4,6 +4,9 @@
 PHYSICS.md: ``v_x = sqrt(T/m) N(0,1)`` and the flux-weighted (Rayleigh) normal
 component ``p(v_y) ∝ v_y exp(-m v_y^2 / 2T)``, for which ``<v_y> = sqrt(pi T / 2m)``
 and ``<v_y^2> = 2 T/m``.  The known mistake ``|N(0, sigma)|`` has ``<v_y^2> = T/m``.
+
+This checks the function; ``test_floor_in_engine.py`` checks its call in the event
+loop (which velocity components, which mass, which temperature it is given).
 """
 
 from __future__ import annotations
