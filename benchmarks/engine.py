@@ -15,6 +15,11 @@ Usage::
     python benchmarks/engine.py                  # N = 600, 6000, 60000
     python benchmarks/engine.py --sizes 600 --collisions 20000000
     python benchmarks/engine.py --json
+    python benchmarks/engine.py --sizes 600 --box five-windows   # five compartments
+
+``--box five-windows``: the same discs in five compartments, each of the four
+partitions (``x = 40, 80, 120, 160`` at N = 600) a full-height wall with a window
+from ``y = 60`` to ``75`` (eight segments, eight corners).
 
 It also prints the latency of a random walk over 1, 8 and 64 MB before and after
 the runs: how much of the shared L3 the VM has at the time, which moves the
@@ -35,18 +40,29 @@ from granular_clock.config import SimulationConfig, paper_species
 from granular_clock.md.run import simulate
 
 
-def system(n_discs: int, collisions: int) -> SimulationConfig:
+def system(n_discs: int, collisions: int, box: str = "default",
+           initial: str = "segregated") -> SimulationConfig:
     base = SimulationConfig()
     factor = n_discs / base.n_discs
     small, big = paper_species()
     species = (small.__class__(small.name, round(small.count * factor), small.diameter),
                big.__class__(big.name, round(big.count * factor), big.diameter))
-    return base.replace(species=species, W=base.W * factor, duration=None,
-                        collisions=collisions, sample_interval=5.0)
+    config = base.replace(species=species, W=base.W * factor, duration=None,
+                          collisions=collisions, sample_interval=5.0, initial=initial)
+    if box == "five-windows":
+        from granular_clock.config import Partition
+
+        parts = []
+        for k in range(1, 5):
+            x = config.W * k / 5
+            parts += [Partition(x, 0.0, 60.0), Partition(x, 75.0, config.H)]
+        config = config.replace(partitions=tuple(parts))
+    return config
 
 
-def measure(n_discs: int, collisions: int) -> dict:
-    config = system(n_discs, collisions)
+def measure(n_discs: int, collisions: int, box: str = "default",
+            initial: str = "segregated") -> dict:
+    config = system(n_discs, collisions, box, initial)
     # warm-up: compile (or load from cache) outside the timed run
     simulate(config.replace(collisions=1000), handle_signals=False)
     cpu_start = time.process_time()
@@ -192,12 +208,17 @@ def main() -> None:
     parser.add_argument("--collisions", type=float, default=2e6,
                         help="collisions per run (2e6)")
     parser.add_argument("--json", action="store_true", help="machine-readable output")
+    parser.add_argument("--box", choices=["default", "five-windows"], default="default",
+                        help="the box: the paper's, or five compartments with windows")
+    parser.add_argument("--initial", choices=["segregated", "random"], default="segregated",
+                        help="initial state (segregated: the paper's Fig. 1a; with five "
+                             "compartments species 0 then fills the first one)")
     parser.add_argument("--no-overhead", action="store_true",
                         help="skip the sampling/checkpoint/progress overhead measurement")
     args = parser.parse_args()
     sizes = [int(s) for s in args.sizes.split(",")]
     latency_before = memory_latency_ns()
-    rows = [measure(n, int(args.collisions)) for n in sizes]
+    rows = [measure(n, int(args.collisions), args.box, args.initial) for n in sizes]
     latency_after = memory_latency_ns()
     startup = startup_seconds()
     costs = None if args.no_overhead else overhead(int(args.collisions))

@@ -42,7 +42,36 @@ from granular_clock.errors import UserInputError
 
 #: Initial states understood by :func:`granular_clock.md.initial.initial_state`.
 INITIAL_STATES = ("segregated", "random", "file")
-FLOORS = ("thermal", "elastic")
+FLOORS = ("thermal", "elastic", "vibrating")
+#: Keys that only a vibrating floor uses.
+FLOOR_KEYS = ("floor_amplitude", "floor_frequency", "floor_restitution")
+
+
+@dataclass(frozen=True)
+class Partition:
+    """One vertical partition segment of zero thickness.
+
+    Parameters
+    ----------
+    x : float
+        Its position, in ``(0, W)``, in ``sigma1``.
+    bottom, top : float
+        Its lower and upper end, ``0 <= bottom < top <= H``.  An end strictly
+        inside the box is a corner that discs hit; an end on the floor (``0``)
+        or the ceiling (``H``) is closed.  Two segments at the same ``x`` with a
+        gap between them make a window.
+    """
+
+    x: float
+    bottom: float
+    top: float
+
+    def __post_init__(self) -> None:
+        for key in ("x", "bottom", "top"):
+            value = getattr(self, key)
+            if not _is_real(value) or not math.isfinite(value):
+                raise UserInputError(f"partitions: {key} must be a finite number, got {value!r}")
+            object.__setattr__(self, key, float(value))
 
 
 @dataclass(frozen=True)
@@ -104,8 +133,17 @@ class SimulationConfig:
         Box width and height, in ``sigma1``.  Defaults 200 x 185 (see README,
         "Default system").
     partition_height : float or None
-        Height of the partition at ``x = W/2``; ``None`` means ``H/2`` as in the
-        paper, ``0`` removes the partition.
+        Height of the partition at ``x = W/2`` (or of each of the ``compartments
+        - 1`` partitions); ``None`` means ``H/2`` as in the paper, ``0`` removes
+        the partition (the halves, or the compartments, are still counted).
+    compartments : int or None
+        Shorthand for ``compartments - 1`` equally spaced partitions (at ``x = k
+        W / compartments``) of height ``partition_height``, standing on the
+        floor; ``None`` means 2 (the paper's box).  Not with ``partitions``.
+    partitions : tuple of Partition or None
+        The partition segments, one ``[[partitions]]`` table (``x``, ``bottom``,
+        ``top``) each in TOML; the compartments are the regions between
+        consecutive distinct ``x``.  ``None``: the shorthand above.
     g : float
         Gravity along -y, >= 0.
     gamma : float
@@ -113,9 +151,18 @@ class SimulationConfig:
         is ``gamma * H`` (the same formula with ``g = 1``).
     alpha : float
         Normal restitution coefficient in (0, 1].
-    floor : {"thermal", "elastic"}
+    floor : {"thermal", "elastic", "vibrating"}
         ``thermal``: discs leave the floor with the flux-weighted Maxwellian at
-        ``T_G``; ``elastic``: specular like the other walls (energy conserved).
+        ``T_G``; ``elastic``: specular like the other walls (energy conserved);
+        ``vibrating``: a plate at ``y_f(t) = a sin(2 pi f t)`` that discs leave
+        with ``v' - u = -e (v - u)`` (``u`` its velocity), see docs/geometry.md.
+    floor_amplitude, floor_frequency : float or None
+        The vibrating plate's amplitude ``a`` (>= 0, in ``sigma1``) and
+        frequency ``f`` (>= 0, in ``sqrt(g/sigma1)``); required with ``floor =
+        "vibrating"``, not allowed otherwise.
+    floor_restitution : float or None
+        The plate's restitution ``e`` in [0, 1]; ``None`` means 1 (an elastic
+        plate: all dissipation in the gas).  Only with ``floor = "vibrating"``.
     t_c : float
         TC-model duration (Luding & McNamara 1998): a disc--disc collision is
         elastic if either disc had a contact (disc, wall, floor or the
@@ -155,10 +202,15 @@ class SimulationConfig:
     W: float = 200.0
     H: float = 185.0
     partition_height: float | None = None
+    compartments: int | None = None
+    partitions: tuple[Partition, ...] | None = None
     g: float = 1.0
     gamma: float = 0.58
     alpha: float = 0.95
     floor: str = "thermal"
+    floor_amplitude: float | None = None
+    floor_frequency: float | None = None
+    floor_restitution: float | None = None
     t_c: float = 1e-5
     initial: str = "segregated"
     initial_file: str | None = None
@@ -195,6 +247,7 @@ class SimulationConfig:
             raise UserInputError(f"alpha must be in (0, 1], got {self.alpha!r}")
         if self.floor not in FLOORS:
             raise UserInputError(f"floor must be one of {FLOORS}, got {self.floor!r}")
+        self._check_floor()
         self._number("t_c", low=0.0)
         if self.initial not in INITIAL_STATES:
             raise UserInputError(
@@ -228,14 +281,113 @@ class SimulationConfig:
         self._positive("checkpoint_interval")
         if self.cell_size is not None:
             self._positive("cell_size")
+        self._check_layout(species)
         largest = max(s.diameter for s in species)
-        if largest >= min(self.W / 2, self.H):
+        if self.partitions is None and self.compartments is None and largest >= min(
+                self.W / 2, self.H):
             raise UserInputError(
                 f"the largest diameter {largest} does not fit in a half box "
                 f"W/2={self.W / 2} x H={self.H}"
             )
 
     # -- validation helpers -------------------------------------------------------
+    def _check_floor(self) -> None:
+        if self.floor != "vibrating":
+            given = [k for k in FLOOR_KEYS if getattr(self, k) is not None]
+            if given:
+                raise UserInputError(
+                    f"{given[0]} = {getattr(self, given[0])!r} is only used with floor = "
+                    f'"vibrating", got floor = {self.floor!r}'
+                )
+            return
+        for key in ("floor_amplitude", "floor_frequency"):
+            if getattr(self, key) is None:
+                raise UserInputError(f'floor = "vibrating" needs {key} (a number >= 0)')
+            self._number(key, low=0.0)
+        if self.floor_restitution is not None:
+            value = self.floor_restitution
+            if not _is_real(value) or not 0 <= value <= 1:
+                raise UserInputError(f"floor_restitution must be in [0, 1], got {value!r}")
+            object.__setattr__(self, "floor_restitution", float(value))
+        if not self.g > 0:
+            raise UserInputError(f'floor = "vibrating" needs gravity g > 0, got g = {self.g!r}')
+
+    def _check_layout(self, species: tuple[Species, ...]) -> None:
+        """Validate ``compartments``/``partitions``; one line naming key, value and
+        what is allowed."""
+        if self.partitions is not None and self.compartments is not None:
+            raise UserInputError(
+                f"compartments = {self.compartments!r} and [[partitions]] exclude each "
+                "other: give one of them"
+            )
+        if self.partitions is not None and self.partition_height is not None:
+            raise UserInputError(
+                f"partition_height = {self.partition_height!r} is not used with "
+                "[[partitions]]: give each segment's bottom and top"
+            )
+        d_min = min(s.diameter for s in species)
+        d_max = max(s.diameter for s in species)
+        if self.compartments is not None:
+            k = self.compartments
+            if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+                raise UserInputError(f"compartments must be an integer >= 1, got {k!r}")
+            if self.W / k <= d_max or self.H <= d_max:
+                raise UserInputError(
+                    f"compartments = {k}: a compartment {self.W / k:g} wide must be wider "
+                    f"than the largest diameter {d_max:g}"
+                )
+        if self.partitions is None:
+            return
+        parts = tuple(
+            p if isinstance(p, Partition) else _partition_from_mapping(p)
+            for p in self.partitions
+        )
+        object.__setattr__(self, "partitions", parts)
+        lift = (self.floor_amplitude or 0.0) if self.floor == "vibrating" else 0.0
+        for k, p in enumerate(parts):
+            where = f"partitions[{k}]"
+            if not 0 < p.x < self.W:
+                raise UserInputError(f"{where}: x must be in (0, W={self.W:g}), got {p.x!r}")
+            if not 0 <= p.bottom < p.top <= self.H:
+                raise UserInputError(
+                    f"{where}: bottom and top must satisfy 0 <= bottom < top <= H={self.H:g}, "
+                    f"got bottom = {p.bottom!r}, top = {p.top!r}"
+                )
+            if p.bottom > 0 and p.bottom - lift < d_min:
+                raise UserInputError(
+                    f"{where}: the gap under it, bottom = {p.bottom!r} above the floor's "
+                    f"highest point {lift:g}, must be at least the smallest diameter {d_min:g} "
+                    "(or bottom = 0)"
+                )
+            if p.top < self.H and self.H - p.top < d_min:
+                raise UserInputError(
+                    f"{where}: the gap over it, H - top = {self.H - p.top:g}, must be at least "
+                    f"the smallest diameter {d_min:g} (or top = H)"
+                )
+        ordered = sorted(range(len(parts)), key=lambda k: (parts[k].x, parts[k].bottom))
+        for a, b in zip(ordered, ordered[1:], strict=False):
+            p, q = parts[a], parts[b]
+            if p.x != q.x:
+                continue
+            if q.bottom <= p.top:
+                raise UserInputError(
+                    f"partitions[{a}] and partitions[{b}] at x = {p.x:g} overlap or touch "
+                    f"(top {p.top:g} >= bottom {q.bottom:g}): give one segment, or leave a gap"
+                )
+            if q.bottom - p.top < d_min:
+                raise UserInputError(
+                    f"partitions[{a}] and partitions[{b}] at x = {p.x:g}: the window between "
+                    f"them, {q.bottom - p.top:g} high, must be at least the smallest diameter "
+                    f"{d_min:g}"
+                )
+        edges = [0.0, *sorted({p.x for p in parts}), self.W]
+        narrowest = min(b - a for a, b in zip(edges, edges[1:], strict=False))
+        if narrowest <= d_max or self.H <= d_max:
+            raise UserInputError(
+                f"partitions: the narrowest compartment, {narrowest:g} wide, must be wider "
+                f"than the largest diameter {d_max:g}"
+            )
+
     def _number(self, key: str, low: float) -> None:
         value = getattr(self, key)
         if not _is_real(value) or not math.isfinite(value) or value < low:
@@ -258,6 +410,55 @@ class SimulationConfig:
     def wall_height(self) -> float:
         """Height of the partition (``H/2`` unless set)."""
         return self.H / 2 if self.partition_height is None else float(self.partition_height)
+
+    @property
+    def layout(self) -> tuple[Partition, ...]:
+        """The partition segments of the box, sorted by ``x`` then ``bottom``
+        (``partitions``, or the ``compartments``/``partition_height`` shorthand;
+        segments of height 0 are left out)."""
+        if self.partitions is not None:
+            return tuple(sorted(self.partitions, key=lambda p: (p.x, p.bottom)))
+        if self.wall_height <= 0:
+            return ()
+        return tuple(Partition(x, 0.0, self.wall_height) for x in self.boundaries)
+
+    @property
+    def boundaries(self) -> tuple[float, ...]:
+        """The compartments' boundaries: the distinct partition positions, sorted
+        (``W/2`` for the default box, also when ``partition_height = 0``)."""
+        if self.partitions is not None:
+            return tuple(sorted({p.x for p in self.partitions}))
+        k = 2 if self.compartments is None else self.compartments
+        if k == 2:
+            return (self.W / 2,)
+        return tuple(self.W * j / k for j in range(1, k))
+
+    @property
+    def n_compartments(self) -> int:
+        """Number of compartments (regions between consecutive boundaries)."""
+        return len(self.boundaries) + 1
+
+    @property
+    def plate_restitution(self) -> float:
+        """The vibrating plate's restitution (1 unless ``floor_restitution``)."""
+        return 1.0 if self.floor_restitution is None else float(self.floor_restitution)
+
+    @property
+    def floor_gamma(self) -> float | None:
+        """``Gamma = a (2 pi f)^2 / g`` of a vibrating floor (``None`` otherwise)."""
+        if self.floor != "vibrating":
+            return None
+        return self.floor_amplitude * (2 * math.pi * self.floor_frequency) ** 2 / self.g
+
+    @property
+    def floor_shaking(self) -> float | None:
+        """``S = (2 pi f a)^2 / (g sigma1)`` of a vibrating floor, with ``sigma1``
+        the smallest diameter (``None`` otherwise)."""
+        if self.floor != "vibrating":
+            return None
+        sigma1 = min(s.diameter for s in self.species)
+        return (2 * math.pi * self.floor_frequency * self.floor_amplitude) ** 2 / (
+            self.g * sigma1)
 
     @property
     def n_discs(self) -> int:
@@ -294,6 +495,8 @@ class SimulationConfig:
         """Plain ``dict`` (JSON/TOML-ready); ``None`` values are kept."""
         out = dataclasses.asdict(self)
         out["species"] = [dataclasses.asdict(s) for s in self.species]
+        if self.partitions is not None:
+            out["partitions"] = [dataclasses.asdict(p) for p in self.partitions]
         return out
 
     def to_json(self) -> str:
@@ -311,6 +514,14 @@ class SimulationConfig:
         kwargs = dict(data)
         if "species" in kwargs:
             kwargs["species"] = tuple(_species_from_mapping(s) for s in kwargs["species"])
+        if kwargs.get("partitions") is not None:
+            if isinstance(kwargs["partitions"], Mapping | str) or not hasattr(
+                    kwargs["partitions"], "__iter__"):
+                raise UserInputError(
+                    "partitions must be a list of tables ([[partitions]] with x, bottom, "
+                    f"top), got {kwargs['partitions']!r}"
+                )
+            kwargs["partitions"] = tuple(_partition_from_mapping(p) for p in kwargs["partitions"])
         try:
             return cls(**kwargs)
         except TypeError as exc:  # pragma: no cover - defensive
@@ -336,13 +547,14 @@ class SimulationConfig:
         """TOML text that :meth:`from_toml` reads back to an equal config."""
         lines = []
         for key, value in self.to_dict().items():
-            if key == "species" or value is None:
+            if key in ("species", "partitions") or value is None:
                 continue
             lines.append(f"{key} = {_toml_value(value)}")
-        for s in self.to_dict()["species"]:
-            lines.append("")
-            lines.append("[[species]]")
-            lines.extend(f"{k} = {_toml_value(v)}" for k, v in s.items())
+        for table in ("species", "partitions"):
+            for s in self.to_dict()[table] or ():
+                lines.append("")
+                lines.append(f"[[{table}]]")
+                lines.extend(f"{k} = {_toml_value(v)}" for k, v in s.items())
         return "\n".join(lines) + "\n"
 
 
@@ -367,3 +579,19 @@ def _species_from_mapping(data: Any) -> Species:
     if missing:
         raise UserInputError(f"species table is missing keys: {missing}")
     return Species(**data)
+
+
+def _partition_from_mapping(data: Any) -> Partition:
+    if isinstance(data, Partition):
+        return data
+    if not isinstance(data, Mapping):
+        raise UserInputError(
+            f"each partition must be a table with x, bottom, top, got {data!r}")
+    known = ("x", "bottom", "top")
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise UserInputError(f"unknown partitions keys: {unknown}; allowed: {list(known)}")
+    missing = [k for k in known if k not in data]
+    if missing:
+        raise UserInputError(f"partitions table is missing keys: {missing} (needs x, bottom, top)")
+    return Partition(**data)

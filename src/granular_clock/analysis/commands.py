@@ -99,6 +99,36 @@ def format_summary(result: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def cluster_summary(t, occupancy, species_names, t_min: float | None = None) -> dict:
+    """For K > 2 compartments: per species, the fullest compartment of each sample
+    (``occupancy`` [samples, species, K], samples from ``t_min`` on), its mean
+    share ``mean_share``, the compartment that is the fullest most often
+    (``mostly``, and the fraction of samples it is, ``mostly_fraction``), and how
+    often the fullest compartment changes (``moves``, ``moves_per_time``)."""
+    import numpy as np
+
+    t = np.asarray(t, dtype=float)
+    occ = np.asarray(occupancy, dtype=float)
+    keep = t >= (t_min if t_min is not None else -np.inf)
+    t, occ = t[keep], occ[keep]
+    out = {}
+    for s, name in enumerate(species_names):
+        if t.size == 0:
+            break
+        fullest = np.argmax(occ[:, s, :], axis=1)
+        counts = np.bincount(fullest, minlength=occ.shape[2])
+        moves = int(np.count_nonzero(np.diff(fullest)))
+        span = float(t[-1] - t[0]) if t.size > 1 else 0.0
+        out[name] = {
+            "mean_share": float(np.mean(np.max(occ[:, s, :], axis=1))),
+            "mostly": int(np.argmax(counts)),
+            "mostly_fraction": float(counts.max() / fullest.size),
+            "moves": moves,
+            "moves_per_time": moves / span if span > 0 else 0.0,
+        }
+    return out
+
+
 def analyze_command(args: argparse.Namespace) -> int:
     """Handler of ``granular-clock analyze``."""
     from granular_clock.analysis.summary import analyze_signal
@@ -117,6 +147,12 @@ def analyze_command(args: argparse.Namespace) -> int:
         t_min=args.t_min,
     )
     result["run"] = {"path": str(args.run), "complete": run.complete, "gamma": run.config.gamma}
+    from granular_clock.io.commands import box_summary
+
+    result["box"] = box_summary(run.config)
+    if "occupancy" in series and run.config.n_compartments > 2:
+        result["clusters"] = cluster_summary(series["t"], series["occupancy"],
+                                             run.species_names, t_min=args.t_min)
     if args.plot:
         from granular_clock.analysis.figure import plot_signal_analysis
 
@@ -128,5 +164,16 @@ def analyze_command(args: argparse.Namespace) -> int:
         print(json.dumps(result, sort_keys=True, allow_nan=False))
     else:
         print(f"run: {args.run} (gamma = {run.config.gamma:g}, complete = {run.complete})")
+        box = result["box"]
+        if box["floor"] == "vibrating":
+            print(f"vibrating floor: Gamma = {box['floor_gamma']:.6g}, "
+                  f"S = {box['floor_shaking']:.6g}")
+        if box["compartments"] != 2:
+            print(f"compartments: {box['compartments']} (n_left: the leftmost one)")
+        for name, c in result.get("clusters", {}).items():
+            print(f"{name}: fullest compartment mostly {c['mostly']} "
+                  f"(share {c['mean_share']:.3f} on average, the fullest "
+                  f"{100 * c['mostly_fraction']:.0f} % of the time); the cluster moved "
+                  f"{c['moves']} times ({c['moves_per_time']:.3g} per unit time)")
         print(format_summary(result))
     return 0

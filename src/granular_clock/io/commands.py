@@ -55,7 +55,10 @@ def run_summary(path: str | Path) -> dict[str, Any]:
     Keys: ``path``, ``format_version``, ``package_version``, ``created``,
     ``complete``, ``n_samples``, ``t_first``, ``t_last`` (sample times),
     ``final_time``, ``collisions`` (cumulative at the last sample, or ``None``),
-    ``n_snapshots``, ``has_checkpoint``, ``checkpoint_meta``, ``config`` (dict).
+    ``n_snapshots``, ``has_checkpoint``, ``checkpoint_meta``, ``config`` (dict),
+    ``box`` (``compartments``, ``boundaries``, ``floor``, and for a vibrating
+    floor ``floor_gamma`` = ``a (2 pi f)^2 / g`` and ``floor_shaking`` = ``(2 pi f
+    a)^2 / (g sigma1)``).
     """
     from granular_clock.io.runfile import read_root_attrs, read_run
 
@@ -77,7 +80,19 @@ def run_summary(path: str | Path) -> dict[str, Any]:
         "has_checkpoint": run.checkpoint_meta is not None,
         "checkpoint_meta": run.checkpoint_meta,
         "config": run.config.to_dict(),
+        "box": box_summary(run.config),
     }
+
+
+def box_summary(config: Any) -> dict[str, Any]:
+    """The box of a configuration: compartments, their boundaries, the floor and,
+    vibrating, its ``Gamma`` and ``S`` (``floor_gamma``, ``floor_shaking``)."""
+    out: dict[str, Any] = {"compartments": config.n_compartments,
+                           "boundaries": list(config.boundaries), "floor": config.floor}
+    if config.floor == "vibrating":
+        out["floor_gamma"] = config.floor_gamma
+        out["floor_shaking"] = config.floor_shaking
+    return out
 
 
 def _format_number(value: float | None) -> str:
@@ -111,8 +126,13 @@ def info_command(args: argparse.Namespace) -> int:
         f"simulated time  {_format_number(summary['final_time'])}",
         "collisions      " + ("-" if summary["collisions"] is None else str(summary["collisions"])),
         f"snapshots       {summary['n_snapshots']}",
-        "config:",
+        f"compartments    {config.n_compartments} (boundaries at x = "
+        f"{', '.join(f'{b:g}' for b in config.boundaries) or '-'})",
     ]
+    if config.floor == "vibrating":
+        lines.append(f"vibrating floor Gamma = a (2 pi f)^2 / g = {config.floor_gamma:.6g}, "
+                     f"S = (2 pi f a)^2 / (g sigma1) = {config.floor_shaking:.6g}")
+    lines.append("config:")
     lines.extend("  " + line if line else "" for line in config.to_toml().splitlines())
     print("\n".join(lines))
     return 0

@@ -8,7 +8,9 @@ The layout is documented in ``docs/files.md``; in short::
     /timeseries/t         [sample]                  float64
     /timeseries/n_left    [sample, species]         float64
     /timeseries/temperature [sample, species]       float64
-    /timeseries/mean_height [sample, species, side] float64
+    /timeseries/mean_height [sample, species, side] float64   (two compartments)
+    /timeseries/occupancy, compartment_temperature, compartment_height
+                          [sample, species, compartment] float64
     /timeseries/collisions  [sample]                int64
     /timeseries/events      [sample, kind]          int64   (attr kinds)
     /snapshots/t, x, y, vx, vy   [frame], [frame, disc]      (optional)
@@ -86,6 +88,24 @@ TIMESERIES_LAYOUT: dict[str, tuple[tuple[str, ...], type, str, str]] = {
         "sigma1",
         "mean height y of each species in each box (side 0 = L, x < W/2; 1 = R)",
     ),
+    "occupancy": (
+        ("sample", "species", "compartment"),
+        np.float64,
+        "1",
+        "fraction of each species in each compartment (0 = leftmost; by the centre's x)",
+    ),
+    "compartment_temperature": (
+        ("sample", "species", "compartment"),
+        np.float64,
+        "m g sigma1",
+        "granular temperature of each species in each compartment (NaN if none there)",
+    ),
+    "compartment_height": (
+        ("sample", "species", "compartment"),
+        np.float64,
+        "sigma1",
+        "mean height y of each species in each compartment (NaN if none there)",
+    ),
     "collisions": (("sample",), np.int64, "1", "cumulative number of disc-disc collisions"),
     "events": (
         ("sample", "kind"),
@@ -114,7 +134,7 @@ FINAL_LAYOUT: dict[str, tuple[type, str, str]] = {
 }
 
 # Datasets in /timeseries that hold dimensions rather than data.
-_TIMESERIES_DIMENSIONS = ("sample", "species", "side", "kind")
+_TIMESERIES_DIMENSIONS = ("sample", "species", "side", "compartment", "kind")
 
 # Root attributes with a fixed meaning (never taken from extra_attrs).
 _RESERVED_ROOT_ATTRS = (
@@ -245,7 +265,8 @@ def write_run(
     path = Path(path)
     n_species = len(config.species)
     n_discs = config.n_discs
-    prepared_series, event_kinds = _prepare_timeseries(timeseries, n_species)
+    prepared_series, event_kinds = _prepare_timeseries(timeseries, n_species,
+                                                       config.n_compartments)
     prepared_final, final_time = _prepare_final(final, n_discs, n_species)
     prepared_snapshots = None if snapshots is None else _prepare_snapshots(snapshots, n_discs)
     prepared_checkpoint = None if checkpoint is None else _prepare_checkpoint(checkpoint)
@@ -333,7 +354,7 @@ def _check_shape(array: np.ndarray, expected: tuple[int, ...], key: str, dims: s
 
 
 def _prepare_timeseries(
-    timeseries: Mapping[str, Any], n_species: int
+    timeseries: Mapping[str, Any], n_species: int, n_compartments: int = 2
 ) -> tuple[dict[str, np.ndarray], list[str] | None]:
     if "t" not in timeseries:
         raise ValueError("timeseries must contain 't' (sample times)")
@@ -365,6 +386,7 @@ def _prepare_timeseries(
                 "sample": n_samples,
                 "species": n_species,
                 "side": 2,
+                "compartment": n_compartments,
                 "kind": len(event_kinds or ()),
             }
             _check_shape(array, tuple(sizes[d] for d in dims), name, f"[{', '.join(dims)}]")
@@ -489,6 +511,11 @@ def _write_timeseries(
         ),
         "side": _label_dimension(
             group, "side", list(SIDES), "box: L = left (x < W/2), R = right (x > W/2)"
+        ),
+        "compartment": _label_dimension(
+            group, "compartment", [str(k) for k in range(config.n_compartments)],
+            "compartment, 0 = leftmost: the regions between consecutive partition positions "
+            f"{list(config.boundaries)}",
         ),
     }
     if event_kinds is not None:

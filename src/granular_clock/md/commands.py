@@ -27,6 +27,11 @@ _FLAGS = {
     "initial": str,
     "initial_file": str,
     "floor": str,
+    "compartments": int,
+    "partition_height": float,
+    "floor_amplitude": float,
+    "floor_frequency": float,
+    "floor_restitution": float,
 }
 
 
@@ -77,7 +82,18 @@ def add_config_arguments(p: argparse.ArgumentParser, *, per_run: str = "") -> No
                    help="initial state (segregated: the paper's Fig. 1a)")
     p.add_argument("--initial-state", dest="initial_file", metavar="RUN.h5",
                    help="start from the final state of this run file")
-    p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
+    p.add_argument("--floor", choices=["thermal", "elastic", "vibrating"],
+                   help="floor type (thermal)")
+    p.add_argument("--compartments", type=int,
+                   help="K compartments: K - 1 equally spaced partitions (2)")
+    p.add_argument("--partition-height", dest="partition_height", type=float,
+                   help="height of the partitions (H/2; 0: none)")
+    p.add_argument("--floor-amplitude", dest="floor_amplitude", type=float,
+                   help="amplitude a of the vibrating floor a sin(2 pi f t), in sigma1")
+    p.add_argument("--floor-frequency", dest="floor_frequency", type=float,
+                   help="frequency f of the vibrating floor, in sqrt(g/sigma1)")
+    p.add_argument("--floor-restitution", dest="floor_restitution", type=float,
+                   help="restitution of the vibrating floor in [0, 1] (1)")
 
 
 def config_from_args(args: argparse.Namespace):
@@ -92,6 +108,13 @@ def config_from_args(args: argparse.Namespace):
             changes[key] = value
     if getattr(args, "initial_file", None) is not None:
         changes["initial"] = "file"
+    if changes.get("compartments") is not None and base.partitions is not None:
+        changes["partitions"] = None  # --compartments replaces the file's [[partitions]]
+    if changes.get("floor", base.floor) != "vibrating" and "floor" in changes:
+        # --floor thermal/elastic over a file's vibrating floor drops its plate keys
+        for key in ("floor_amplitude", "floor_frequency", "floor_restitution"):
+            if key not in changes:
+                changes[key] = None
     if args.collisions is not None and args.duration is None and not args.config:
         changes["duration"] = None  # --collisions alone: stop on collisions only
     species = list(base.species)

@@ -18,9 +18,10 @@ kind       meaning                       partner
 =========  ============================  =====================================
 NONE (0)   nothing ahead                 -1
 PAIR (1)   disc--disc contact            the other disc
-WALL (2)   side wall, floor, ceiling,    a ``walls.WALL_*`` / ``PARTITION_*``
-           partition face                code
-CORNER (3) the partition's top point     -1
+WALL (2)   side wall, floor, ceiling,    a ``walls.WALL_*`` code, or a face's
+           partition face                ``PARTITION_LEFT_FACE + 2 k`` (+1 seen
+                                         from the right), ``k`` its segment
+CORNER (3) a partition's end point       its index in the corners table
 CROSS (4)  leaves its base cell          a ``cells.CROSS_*`` direction
 =========  ============================  =====================================
 
@@ -46,6 +47,7 @@ import math
 import numba
 import numpy as np
 
+from granular_clock.md.box import box_wall_event
 from granular_clock.md.branchless import opaque, select
 from granular_clock.md.cells import (
     cell_insert,
@@ -56,6 +58,7 @@ from granular_clock.md.cells import (
     level_shape,
 )
 from granular_clock.md.flight import advance, position_at
+from granular_clock.md.floor import plate_velocity
 from granular_clock.md.layout import (
     COUNTER,
     CX,
@@ -68,6 +71,16 @@ from granular_clock.md.layout import (
     G_NY,
     G_S,
     NXT,
+    P_ALPHA,
+    P_C0,
+    P_CORNER,
+    P_G,
+    P_MASS,
+    P_NCORNER,
+    P_TC,
+    P_TG,
+    P_THERMAL,
+    P_VMIN,
     PAIR_PARTNER,
     PAIR_PCOUNT,
     PAIR_T,
@@ -88,13 +101,11 @@ from granular_clock.md.queue import tree_build, tree_runner_ups, tree_update
 from granular_clock.md.rng import standard_normal, uniform_open
 from granular_clock.md.walls import (
     PARTITION_LEFT_FACE,
-    PARTITION_RIGHT_FACE,
     WALL_CEILING,
     WALL_FLOOR,
     WALL_LEFT,
     WALL_RIGHT,
     corner_event,
-    flat_wall_event,
 )
 
 INF = math.inf
@@ -117,10 +128,6 @@ C_PAIR, C_FLOOR, C_WALL, C_PARTITION, C_CORNER, C_CELL, C_STALE, C_TC = range(8)
 #: ``benchmarks/README.md``.
 PREFETCH_DISCS = 16384
 
-# indices into the float parameter vector ``fp``; the species' masses follow
-P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN = range(10)
-N_FLOAT_PARAMS = 10
-P_MASS = N_FLOAT_PARAMS  # fp[P_MASS + s]: mass of species s
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
@@ -200,7 +207,7 @@ def _check(n, scratch, i, t, xi, yi, vxi, vyi, ri, g, fd, idd, pbest, ppartner, 
 
 
 @numba.njit(cache=True, _nrt=False, inline="always")
-def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
+def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch, plate):
     """Find disc ``i``'s earliest event after time ``t`` (its flight must be at
     ``t``) and store it in its ``EV_*`` columns (the tree is not touched).
 
@@ -211,9 +218,7 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
     remembered disc contact is still valid only the cells that came into reach
     are scanned (the predictions for the others are unchanged).
     """
-    W = fp[P_W]
     g = fp[P_G]
-    wall_h = fp[P_WALL_H]
     xi = fd[i, X]
     yi = fd[i, Y]
     vxi = fd[i, VX]
@@ -234,20 +239,23 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
         tau = fd[i, WALL_T] - t
         code = idd[i, WALL_CODE]
     else:
-        tau, code = flat_wall_event(xi, yi, vxi, vyi, ri, W, fp[P_H], wall_h, g)
+        tau, code = box_wall_event(xi, yi, vxi, vyi, ri, t, fp, plate)
         fd[i, WALL_T] = t + tau
         idd[i, WALL_CODE] = code
     if tau < best:
         best = tau
         kind = WALL
         partner = code
-    # the partition's top end point
-    if wall_h > 0.0 and abs(xi - 0.5 * W) < ri + (abs(vxi) * best if best < INF else INF):
-        tau = corner_event(xi, yi, vxi, vyi, ri, 0.5 * W, wall_h, g, best)
-        if tau < best:
-            best = tau
-            kind = CORNER
-            partner = -1
+    # the partitions' end points inside the box (the corners table)
+    base = int(fp[P_CORNER])
+    for k in range(int(fp[P_NCORNER])):
+        px = fp[base + 2 * k]
+        if abs(xi - px) < ri + (abs(vxi) * best if best < INF else INF):
+            tau = corner_event(xi, yi, vxi, vyi, ri, px, fp[base + 2 * k + 1], g, best)
+            if tau < best:
+                best = tau
+                kind = CORNER
+                partner = k
     # other discs, level by level
     incremental = old_cx >= 0
     pbest = INF
@@ -301,6 +309,17 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch):
     idd[i, EV_KIND] = kind
     idd[i, EV_PARTNER] = partner
     idd[i, EV_PCOUNT] = pcount
+
+
+@numba.njit(cache=True, _nrt=False)
+def plate_bounce(vy, u, e, v_min):
+    """Vertical velocity of a disc leaving the vibrating plate (velocity ``u``):
+    ``v' - u = -e (v - u)``, and at least ``v_min`` faster than the plate (a disc
+    resting or chattering on it then clears a gap before the plate catches it up
+    again: see docs/geometry.md)."""
+    rel = vy - u
+    out = -e * rel if rel < 0.0 else rel
+    return u + max(out, v_min)
 
 
 @numba.njit(cache=True, _nrt=False)
@@ -381,7 +400,8 @@ def _prefetch_block(q, fd, idd, heads, grid):
 
 @numba.njit(cache=True, _nrt=False)
 def run_events(
-    t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid, scratch
+    t_stop, max_pairs, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid, scratch,
+    plate=None,
 ):
     """Process events in time order until the next one lies beyond ``t_stop`` or
     ``counts[C_PAIR]`` reaches ``max_pairs``.
@@ -390,14 +410,13 @@ def run_events(
     calls does not change its trajectory.  Returns 0 when stopped by time (the
     clock is then ``t_stop``), 1 when stopped by the collision budget.
     """
-    W = fp[P_W]
     g = fp[P_G]
-    wall_h = fp[P_WALL_H]
     alpha = fp[P_ALPHA]
     t_c = fp[P_TC]
     thermal = fp[P_THERMAL] > 0.0
     T_G = fp[P_TG]
     v_min = fp[P_VMIN]
+    corners = int(fp[P_CORNER])
     far = fd.shape[0] >= PREFETCH_DISCS
     asked = -1
     deferred = -1
@@ -443,7 +462,7 @@ def run_events(
             if idd[j, COUNTER] != idd[i, EV_PCOUNT]:
                 counts[C_STALE] += 1
                 advance(fd, i, t, g)
-                predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
+                predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch, plate)
                 tree_update(tree, tree_t, i, fd[i, EV_T])
                 deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
                 continue
@@ -480,9 +499,9 @@ def run_events(
             idd[i, COUNTER] += 1
             idd[j, COUNTER] += 1
             counts[C_PAIR] += 1
-            predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
+            predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch, plate)
             tree_update(tree, tree_t, i, fd[i, EV_T])
-            predict(j, t, -1, -1, fd, idd, heads, fp, grid, scratch)
+            predict(j, t, -1, -1, fd, idd, heads, fp, grid, scratch, plate)
             tree_update(tree, tree_t, j, fd[j, EV_T])
             deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
             continue
@@ -501,6 +520,9 @@ def run_events(
                 if thermal:
                     fd[i, VX], fd[i, VY] = thermal_floor_velocity(
                         rng, T_G, fp[P_MASS + idd[i, SPECIES]])
+                elif plate is not None:
+                    fd[i, VY] = plate_bounce(fd[i, VY], plate_velocity(plate[0], plate[1], t),
+                                             plate[2], v_min)
                 else:
                     fd[i, VY] = max(abs(fd[i, VY]), v_min)
             elif code == WALL_LEFT:
@@ -512,17 +534,21 @@ def run_events(
             elif code == WALL_CEILING:
                 counts[C_WALL] += 1
                 fd[i, VY] = -abs(fd[i, VY])
-            elif code == PARTITION_LEFT_FACE:
+            elif (code - PARTITION_LEFT_FACE) & 1 == 0:
+                # segment (code - 4) // 2, seen from the left
                 counts[C_PARTITION] += 1
                 fd[i, VX] = -abs(fd[i, VX])
-            elif code == PARTITION_RIGHT_FACE:
+            else:
                 counts[C_PARTITION] += 1
                 fd[i, VX] = abs(fd[i, VX])
             idd[i, COUNTER] += 1
         elif kind == CORNER:
             counts[C_CORNER] += 1
-            nxv = fd[i, X] - 0.5 * W
-            nyv = fd[i, Y] - wall_h
+            # (the corner's index; an engine before the corners table stored -1
+            # for its one corner)
+            k = corners + 2 * max(idd[i, EV_PARTNER], 0)
+            nxv = fd[i, X] - fp[k]
+            nyv = fd[i, Y] - fp[k + 1]
             norm = math.sqrt(nxv * nxv + nyv * nyv)
             nxv /= norm
             nyv /= norm
@@ -550,13 +576,13 @@ def run_events(
             if new != old:
                 cell_remove(i, old, heads, idd)
                 cell_insert(i, new, heads, idd)
-        predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch)
+        predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch, plate)
         tree_update(tree, tree_t, i, fd[i, EV_T])
         deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
 
 
 @numba.njit(cache=True, _nrt=False)
-def initialise(t, fd, idd, heads, tree, tree_t, fp, grid, scratch):
+def initialise(t, fd, idd, heads, tree, tree_t, fp, grid, scratch, plate=None):
     """Sort discs into cells, predict every disc's first event, build the tree.
 
     All discs must be synchronised at time ``t`` (``T_LOCAL == t``).
@@ -572,41 +598,51 @@ def initialise(t, fd, idd, heads, tree, tree_t, fp, grid, scratch):
         idd[i, CY] = cy
         cell_insert(i, level_cell(cx, cy, idd[i, SPECIES], grid), heads, idd)
     for i in range(fd.shape[0]):
-        predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch)
+        predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch, plate)
     tree_build(tree, tree_t, fd[:, EV_T])
 
 
 @numba.njit(cache=True)
-def observe(t, fd, idd, n_species, half, g, species_mass, n_left, temperature, mean_height):
+def observe(t, fd, idd, n_species, edges, g, species_mass, occupancy, temperature,
+            compartment_temperature, mean_height):
     """Observables at time ``t`` (state not modified), written into the outputs.
 
-    ``n_left[s]``: fraction of species ``s`` with centre at ``x < W/2``;
-    ``temperature[s]``: ``<m |v|^2> / 2`` (2D kinetic temperature);
-    ``mean_height[s, side]``: mean centre height in box L (0) and R (1), NaN if
-    the box holds none of ``s``.
+    ``edges`` [K - 1]: the compartments' boundaries, sorted; a disc is in
+    compartment ``c`` = the number of boundaries ``b <= x`` (``x`` its centre).
+    ``occupancy[s, c]``: fraction of species ``s`` in compartment ``c``;
+    ``temperature[s]``: ``<m |v|^2> / 2`` (2D kinetic temperature), and
+    ``compartment_temperature[s, c]`` the same over the discs of ``s`` in ``c``;
+    ``mean_height[s, c]``: mean centre height of ``s`` in ``c``; NaN where
+    compartment ``c`` holds none of ``s``.
     """
+    n_comp = edges.shape[0] + 1
     count = np.zeros(n_species)
-    left = np.zeros(n_species)
     energy = np.zeros(n_species)
-    height = np.zeros((n_species, 2))
-    per_side = np.zeros((n_species, 2))
+    per = np.zeros((n_species, n_comp))
+    height = np.zeros((n_species, n_comp))
+    energy_c = np.zeros((n_species, n_comp))
     for i in range(fd.shape[0]):
         xi, yi, vxi, vyi = position_at(fd, i, t, g)
         s = idd[i, SPECIES]
+        e = 0.5 * species_mass[s] * (vxi * vxi + vyi * vyi)
         count[s] += 1.0
-        energy[s] += 0.5 * species_mass[s] * (vxi * vxi + vyi * vyi)
-        side = 0 if xi < half else 1
-        if side == 0:
-            left[s] += 1.0
-        height[s, side] += yi
-        per_side[s, side] += 1.0
+        energy[s] += e
+        c = 0
+        while c < n_comp - 1 and xi >= edges[c]:
+            c += 1
+        per[s, c] += 1.0
+        height[s, c] += yi
+        energy_c[s, c] += e
     for s in range(n_species):
-        n_left[s] = left[s] / count[s]
         temperature[s] = energy[s] / count[s]
-        for side in range(2):
-            mean_height[s, side] = (
-                height[s, side] / per_side[s, side] if per_side[s, side] > 0 else np.nan
-            )
+        for c in range(n_comp):
+            occupancy[s, c] = per[s, c] / count[s]
+            if per[s, c] > 0:
+                mean_height[s, c] = height[s, c] / per[s, c]
+                compartment_temperature[s, c] = energy_c[s, c] / per[s, c]
+            else:
+                mean_height[s, c] = np.nan
+                compartment_temperature[s, c] = np.nan
 
 
 @numba.njit(cache=True, _nrt=False)

@@ -40,6 +40,8 @@ def place_discs(
     wall_h: float,
     rng: np.random.Generator,
     max_attempts: int = 20000,
+    *,
+    segments: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Random sequential placement, biggest discs first.
 
@@ -50,8 +52,12 @@ def place_discs(
     regions : list of (x0, x1, y0, y1), length N
         Box in which each disc's *whole* area must lie.
     W, H, wall_h : float
-        Box size and partition height (discs never overlap the partition).
+        Box size and partition height (discs never overlap the partition at
+        ``x = W/2``).
     rng : numpy Generator
+    segments : ndarray [n, 3], optional
+        Partition segments ``(x, bottom, top)`` (:mod:`granular_clock.md.geometry`)
+        that discs never overlap, instead of the one given by ``wall_h``.
 
     Returns
     -------
@@ -67,7 +73,10 @@ def place_discs(
     y = np.full(n, np.nan)
     grid = _Grid(W, H, 2.0 * float(radius.max()))
     order = np.argsort(-radius, kind="stable")
-    half = 0.5 * W
+    if segments is None:
+        segments = np.array([(0.5 * W, -math.inf, wall_h)] if wall_h > 0 else [],
+                            dtype=np.float64).reshape(-1, 3)
+    walls = [tuple(float(v) for v in row) for row in segments]
     for placed, i in enumerate(order):
         r = float(radius[i])
         x0, x1, y0, y1 = regions[i]
@@ -80,11 +89,10 @@ def place_discs(
         for _ in range(max_attempts):
             xi = rng.uniform(lo_x, hi_x)
             yi = rng.uniform(lo_y, hi_y)
-            # the partition segment x = W/2, 0 <= y <= wall_h
-            if wall_h > 0:
-                dy = max(yi - wall_h, 0.0)
-                if math.hypot(xi - half, dy) < r:
-                    continue
+            # the partition segments
+            if any(math.hypot(xi - xs, max(yi - top, bottom - yi, 0.0)) < r
+                   for xs, bottom, top in walls):
+                continue
             ok = True
             for j in grid.near(xi, yi):
                 if (xi - x[j]) ** 2 + (yi - y[j]) ** 2 < (r + radius[j]) ** 2:

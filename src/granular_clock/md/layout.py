@@ -62,3 +62,15 @@ NI = len(IDISC_NAMES)
 # grid header
 G_NX, G_NY, G_S = range(3)
 G_HEADER = 3
+
+# the float parameter vector ``fp`` of the engine: scalars first, then the species'
+# masses (``fp[P_MASS + s]``), then the box's tables (built once in Python by
+# :mod:`granular_clock.md.geometry`): ``P_NSEG`` partition segments from
+# ``fp[P_SEG]`` on, three numbers each (``x, bottom, top``, sorted by ``x`` then
+# ``bottom``; ``-inf``/``+inf`` for an end on the floor/ceiling), and ``P_NCORNER``
+# corners (end points inside the box) from ``fp[P_CORNER]`` on, two numbers each
+# (``x, y``).  Counts and offsets are stored as floats (exact integers).
+(P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN, P_VIBRATING,
+ P_FA, P_FOMEGA, P_FE, P_NSEG, P_SEG, P_NCORNER, P_CORNER) = range(18)
+N_FLOAT_PARAMS = 18
+P_MASS = N_FLOAT_PARAMS

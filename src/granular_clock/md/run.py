@@ -59,8 +59,11 @@ class RunResult:
     ----------
     config : SimulationConfig
     timeseries : dict
-        ``t`` [k], ``n_left`` [k, S], ``temperature`` [k, S], ``mean_height``
-        [k, S, 2], ``collisions`` [k], ``events`` [k, kinds] and ``event_kinds``.
+        ``t`` [k], ``n_left`` [k, S] (the first compartment's occupancy),
+        ``temperature`` [k, S], ``occupancy``, ``compartment_temperature`` and
+        ``compartment_height`` [k, S, K], ``mean_height`` [k, S, 2] (two
+        compartments only), ``collisions`` [k], ``events`` [k, kinds] and
+        ``event_kinds``.
     final : dict
         Final state: ``x, y, vx, vy, diameter, mass, species`` [N], ``t``.
     snapshots : dict or None
@@ -100,16 +103,21 @@ class RunResult:
         coords = {
             "t": ("sample", ts["t"]),
             "species": self.species_names,
-            "side": ["L", "R"],
             "kind": list(ts["event_kinds"]),
         }
         data = {
             "n_left": (("sample", "species"), ts["n_left"]),
             "temperature": (("sample", "species"), ts["temperature"]),
-            "mean_height": (("sample", "species", "side"), ts["mean_height"]),
             "collisions": (("sample",), ts["collisions"]),
             "events": (("sample", "kind"), ts["events"]),
         }
+        if "mean_height" in ts:  # two compartments
+            coords["side"] = ["L", "R"]
+            data["mean_height"] = (("sample", "species", "side"), ts["mean_height"])
+        for key in ("occupancy", "compartment_temperature", "compartment_height"):
+            if key in ts:
+                coords["compartment"] = list(range(self.config.n_compartments))
+                data[key] = (("sample", "species", "compartment"), ts[key])
         return xr.Dataset(data, coords=coords, attrs={"config": self.config.to_json()})
 
     def plot(self, ax=None):
@@ -121,25 +129,34 @@ class RunResult:
 
 
 class _Recorder:
-    """Accumulates samples and snapshots; rebuilt from a file on resume."""
+    """Accumulates samples and snapshots; rebuilt from a file on resume.
 
-    def __init__(self, n_species: int) -> None:
+    Per sample: ``occupancy``, ``compartment_temperature`` and
+    ``compartment_height`` [S, K] for the ``K`` compartments; ``n_left`` [S] is
+    the first compartment's occupancy, and ``mean_height`` [S, 2] (the two boxes)
+    is written for two compartments only.
+    """
+
+    def __init__(self, n_species: int, n_compartments: int = 2) -> None:
         self.t: list[float] = []
-        self.n_left: list[np.ndarray] = []
         self.temperature: list[np.ndarray] = []
-        self.mean_height: list[np.ndarray] = []
+        self.occupancy: list[np.ndarray] = []
+        self.compartment_temperature: list[np.ndarray] = []
+        self.compartment_height: list[np.ndarray] = []
         self.collisions: list[int] = []
         self.events: list[np.ndarray] = []
         self.snap_t: list[float] = []
         self.snap: dict[str, list[np.ndarray]] = {k: [] for k in ("x", "y", "vx", "vy")}
         self.n_species = n_species
+        self.n_compartments = n_compartments
 
     def sample(self, sim: Simulation) -> None:
         obs = sim.observe()
         self.t.append(sim.time)
-        self.n_left.append(obs["n_left"])
         self.temperature.append(obs["temperature"])
-        self.mean_height.append(obs["mean_height"])
+        self.occupancy.append(obs["occupancy"])
+        self.compartment_temperature.append(obs["compartment_temperature"])
+        self.compartment_height.append(obs["mean_height"])
         self.collisions.append(sim.collisions)
         self.events.append(sim.state["counts"].copy())
 
@@ -151,15 +168,28 @@ class _Recorder:
 
     def timeseries(self) -> dict[str, Any]:
         S = self.n_species
-        return {
+        K = self.n_compartments
+
+        def table(rows: list[np.ndarray]) -> np.ndarray:
+            return np.array(rows, dtype=np.float64).reshape(-1, S, K)
+
+        occupancy = table(self.occupancy)
+        out = {
             "t": np.array(self.t, dtype=np.float64),
-            "n_left": np.array(self.n_left, dtype=np.float64).reshape(-1, S),
+            "n_left": np.ascontiguousarray(occupancy[:, :, 0]),
             "temperature": np.array(self.temperature, dtype=np.float64).reshape(-1, S),
-            "mean_height": np.array(self.mean_height, dtype=np.float64).reshape(-1, S, 2),
+        }
+        if K == 2:
+            out["mean_height"] = table(self.compartment_height)
+        out.update({
+            "occupancy": occupancy,
+            "compartment_temperature": table(self.compartment_temperature),
+            "compartment_height": table(self.compartment_height),
             "collisions": np.array(self.collisions, dtype=np.int64),
             "events": np.array(self.events, dtype=np.int64).reshape(-1, len(EVENT_KINDS)),
             "event_kinds": list(EVENT_KINDS),
-        }
+        })
+        return out
 
     def snapshots(self) -> dict[str, np.ndarray] | None:
         if not self.snap_t:
@@ -170,9 +200,18 @@ class _Recorder:
 
     def restore(self, timeseries: dict[str, Any], snapshots: dict[str, np.ndarray] | None) -> None:
         self.t = list(np.asarray(timeseries["t"], dtype=np.float64))
-        self.n_left = list(np.asarray(timeseries["n_left"]))
         self.temperature = list(np.asarray(timeseries["temperature"]))
-        self.mean_height = list(np.asarray(timeseries["mean_height"]))
+        if "occupancy" in timeseries:
+            self.occupancy = list(np.asarray(timeseries["occupancy"]))
+            self.compartment_temperature = list(
+                np.asarray(timeseries["compartment_temperature"]))
+            self.compartment_height = list(np.asarray(timeseries["compartment_height"]))
+        else:  # a file written before the compartment series: two boxes
+            left = np.asarray(timeseries["n_left"], dtype=np.float64)
+            self.occupancy = list(np.stack([left, 1.0 - left], axis=-1))
+            self.compartment_temperature = list(np.full((left.shape[0], self.n_species, 2),
+                                                        np.nan))
+            self.compartment_height = list(np.asarray(timeseries["mean_height"]))
         self.collisions = list(np.asarray(timeseries["collisions"], dtype=np.int64))
         self.events = list(np.asarray(timeseries["events"], dtype=np.int64))
         if snapshots is not None:
@@ -247,7 +286,7 @@ def simulate(
     RunResult
     """
     path = None if out is None else Path(out)
-    recorder = _Recorder(len(config.species))
+    recorder = _Recorder(len(config.species), config.n_compartments)
     if resume:
         if path is None:
             raise UserInputError("resume needs the run file (out) to continue from")

@@ -20,6 +20,8 @@ from granular_clock.config import SimulationConfig
 from granular_clock.errors import FileFormatError
 from granular_clock.md import engine, layout
 from granular_clock.md.cells import build_levels, level_cells, pack_grid
+from granular_clock.md.floor import plate_height
+from granular_clock.md.geometry import corner_table, segment_distance, segment_table
 from granular_clock.md.initial import maxwell_velocities, place_discs
 from granular_clock.md.rng import seed_state
 from granular_clock.md.state import (
@@ -69,18 +71,35 @@ class Simulation:
         self.n_species = len(counts)
         levels = build_levels(config.W, config.H, diam, cell_size=config.base_cell_size)
         self.levels = levels
-        self.fp = np.zeros(engine.N_FLOAT_PARAMS + self.n_species)
-        self.fp[engine.P_MASS :] = [s.mass for s in config.species]
-        self.fp[engine.P_W] = config.W
-        self.fp[engine.P_H] = config.H
-        self.fp[engine.P_WALL_H] = config.wall_height
-        self.fp[engine.P_G] = config.g
-        self.fp[engine.P_TG] = config.T_G
-        self.fp[engine.P_ALPHA] = config.alpha
-        self.fp[engine.P_TC] = config.t_c
-        self.fp[engine.P_C0] = levels["c0"]
-        self.fp[engine.P_THERMAL] = 1.0 if config.floor == "thermal" else 0.0
-        self.fp[engine.P_VMIN] = (2.0 * config.g * REST_GAP) ** 0.5
+        self.segments = segment_table(config)
+        self.corners = corner_table(config)
+        self.edges = np.asarray(config.boundaries, dtype=np.float64)
+        fp = np.zeros(layout.N_FLOAT_PARAMS + self.n_species)
+        fp[layout.P_MASS :] = [s.mass for s in config.species]
+        fp[layout.P_W] = config.W
+        fp[layout.P_H] = config.H
+        fp[layout.P_WALL_H] = config.wall_height
+        fp[layout.P_G] = config.g
+        fp[layout.P_TG] = config.T_G
+        fp[layout.P_ALPHA] = config.alpha
+        fp[layout.P_TC] = config.t_c
+        fp[layout.P_C0] = levels["c0"]
+        fp[layout.P_THERMAL] = 1.0 if config.floor == "thermal" else 0.0
+        fp[layout.P_VMIN] = (2.0 * config.g * REST_GAP) ** 0.5
+        if config.floor == "vibrating":
+            fp[layout.P_VIBRATING] = 1.0
+            fp[layout.P_FA] = config.floor_amplitude
+            fp[layout.P_FOMEGA] = 2.0 * math.pi * config.floor_frequency
+            fp[layout.P_FE] = config.plate_restitution
+        fp[layout.P_NSEG] = self.segments.shape[0]
+        fp[layout.P_SEG] = fp.shape[0]
+        fp[layout.P_NCORNER] = self.corners.shape[0]
+        fp[layout.P_CORNER] = fp.shape[0] + self.segments.size
+        self.fp = np.concatenate([fp, self.segments.ravel(), self.corners.ravel()])
+        # the vibrating plate [a, w, e] as an argument of its own, None for a fixed
+        # floor: the compiled loop is then specialised without any plate code
+        self.plate = (np.array([fp[layout.P_FA], fp[layout.P_FOMEGA], fp[layout.P_FE]])
+                      if config.floor == "vibrating" else None)
         self.grid = pack_grid(levels)
         # work space of the neighbour scans (the discs of the cells in reach)
         self._scratch = np.empty(self.n + 1, dtype=np.int64)
@@ -95,16 +114,18 @@ class Simulation:
         if cfg.initial == "file":
             return self._state_from_file(cfg.initial_file)
         rng = np.random.default_rng(cfg.seed)
-        half = 0.5 * cfg.W
+        half = float(self.edges[0]) if self.edges.size else 0.5 * cfg.W
         if cfg.initial == "segregated":
-            # the paper's Fig. 1a: species 0 in box L, the others in box R
+            # the paper's Fig. 1a: species 0 in box L (the first compartment), the
+            # others in the rest of the box
             regions = [
                 (0.0, half, 0.0, cfg.H) if s == 0 else (half, cfg.W, 0.0, cfg.H)
                 for s in self.species
             ]
         else:
             regions = [(0.0, cfg.W, 0.0, cfg.H)] * self.n
-        x, y = place_discs(self.radius, regions, cfg.W, cfg.H, cfg.wall_height, rng)
+        x, y = place_discs(self.radius, regions, cfg.W, cfg.H, cfg.wall_height, rng,
+                           segments=self.segments)
         x, y = self._spatially_ordered(x, y)
         t0 = cfg.initial_velocity_temperature or cfg.T_G
         vx, vy = maxwell_velocities(self.mass, t0, rng)
@@ -130,11 +151,11 @@ class Simulation:
         x, y, r = final["x"], final["y"], self.radius
         tol = 1e-9
         inside = (x >= r - tol) & (x <= cfg.W - r + tol) & (y >= r - tol) & (y <= cfg.H - r + tol)
-        clear = np.hypot(x - 0.5 * cfg.W, np.maximum(y - cfg.wall_height, 0.0)) >= r - tol
-        if not np.all(inside) or (cfg.wall_height > 0 and not np.all(clear)):
+        clear = segment_distance(x, y, self.segments) >= r - tol
+        if not np.all(inside) or not np.all(clear):
             raise UserInputError(
                 f"the discs of initial_file {path!r} do not fit this box "
-                f"(W={cfg.W}, H={cfg.H}, partition height {cfg.wall_height})"
+                f"(W={cfg.W}, H={cfg.H}, partitions {_describe(cfg)})"
             )
         # a stream of its own: a chain of runs through initial_file with one seed
         # must not replay the floor noise of the run it starts from
@@ -190,7 +211,7 @@ class Simulation:
         state["idisc"][:, layout.SPECIES] = self.species
         state["clock"][0] = t
         engine.initialise(float(t), fd, state["idisc"], state["heads"], state["tree"],
-                          state["tree_t"], self.fp, self.grid, self._scratch)
+                          state["tree_t"], self.fp, self.grid, self._scratch, self.plate)
         self.state = state
 
     def _checked_state(self, state: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -271,22 +292,37 @@ class Simulation:
         s = self.state
         status = engine.run_events(
             float(t_stop), limit, s["fdisc"], s["idisc"], s["heads"], s["tree"], s["tree_t"],
-            s["rng"], s["counts"], s["clock"], self.fp, self.grid, self._scratch,
+            s["rng"], s["counts"], s["clock"], self.fp, self.grid, self._scratch, self.plate,
         )
         return status == 1
 
     # -- measuring ---------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:
-        """Observables now: ``n_left`` [S], ``temperature`` [S], ``mean_height`` [S, 2]."""
-        n_left = np.zeros(self.n_species)
+        """Observables now: ``occupancy`` [S, K] (fraction of each species in each
+        compartment), ``n_left`` [S] (its first column), ``temperature`` [S],
+        ``compartment_temperature`` [S, K] and ``mean_height`` [S, K] (NaN where a
+        compartment holds none of a species)."""
+        k = self.edges.shape[0] + 1
+        occupancy = np.zeros((self.n_species, k))
         temperature = np.zeros(self.n_species)
-        mean_height = np.zeros((self.n_species, 2))
+        compartment_temperature = np.zeros((self.n_species, k))
+        mean_height = np.zeros((self.n_species, k))
         engine.observe(
             self.time, self.state["fdisc"], self.state["idisc"], self.n_species,
-            0.5 * self.config.W, self.config.g, self.fp[engine.P_MASS :], n_left, temperature,
-            mean_height,
+            self.edges, self.config.g, self.fp[layout.P_MASS : layout.P_MASS + self.n_species],
+            occupancy, temperature, compartment_temperature, mean_height,
         )
-        return {"n_left": n_left, "temperature": temperature, "mean_height": mean_height}
+        return {"n_left": occupancy[:, 0].copy(), "occupancy": occupancy,
+                "temperature": temperature, "compartment_temperature": compartment_temperature,
+                "mean_height": mean_height}
+
+    def floor_height(self, t: float | None = None) -> float:
+        """Height of the floor at time ``t`` (default now): 0, or the vibrating
+        plate's ``a sin(2 pi f t)``."""
+        if self.config.floor != "vibrating":
+            return 0.0
+        t = self.time if t is None else t
+        return float(plate_height(self.fp[layout.P_FA], self.fp[layout.P_FOMEGA], t))
 
     def snapshot(self) -> dict[str, np.ndarray]:
         """Positions and velocities of all discs now, shape [N] each."""
@@ -313,16 +349,18 @@ class Simulation:
         """Worst violations of the hard-core constraints now, in units of ``sigma1``.
 
         ``overlap``: largest ``(r_i + r_j) - |r_ij|`` over pairs (<= 0 if none);
-        ``outside``: largest distance a disc pokes out of the box;
-        ``partition``: largest overlap of a disc with the partition segment.
+        ``outside``: largest distance a disc pokes out of the box (above the
+        ceiling, beside the side walls, below the floor where it is now);
+        ``partition``: largest overlap of a disc with a partition segment.
         """
         snap = self.snapshot()
         x, y, r = snap["x"], snap["y"], self.radius
         cfg = self.config
-        outside = float(np.max(np.concatenate([r - x, x + r - cfg.W, r - y, y + r - cfg.H])))
-        dy = np.maximum(y - cfg.wall_height, 0.0)
-        dist = np.hypot(x - 0.5 * cfg.W, dy)
-        partition = float(np.max(r - dist)) if cfg.wall_height > 0 else -math.inf
+        floor = self.floor_height()
+        outside = float(np.max(np.concatenate(
+            [r - x, x + r - cfg.W, r - (y - floor), y + r - cfg.H])))
+        partition = (float(np.max(r - segment_distance(x, y, self.segments)))
+                     if self.segments.size else -math.inf)
         overlap = _max_overlap(x, y, r)
         return {"overlap": overlap, "outside": outside, "partition": partition}
 
@@ -345,3 +383,9 @@ def _max_overlap(x: np.ndarray, y: np.ndarray, r: np.ndarray) -> float:
             d = np.hypot(xs[k + 1 : hi] - xs[k], ys[k + 1 : hi] - ys[k])
             worst = max(worst, float(np.max(rs[k] + rs[k + 1 : hi] - d)))
     return worst
+
+
+def _describe(config: SimulationConfig) -> str:
+    """The partition segments as ``x [bottom, top]`` (for error messages)."""
+    parts = ", ".join(f"x={p.x:g} [{p.bottom:g}, {p.top:g}]" for p in config.layout)
+    return parts or "none"

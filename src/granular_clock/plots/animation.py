@@ -9,6 +9,7 @@ with a cursor at the frame's time.
 
 from __future__ import annotations
 
+import math
 import shutil
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ import numpy as np
 
 from granular_clock.errors import UserInputError
 from granular_clock.plots.snapshots import (
+    GID_FLOOR,
     _format_box_axes,
     _run_parts,
     draw_box,
@@ -122,8 +124,10 @@ def animate_run(
     ax_box = fig.add_subplot(grid[0])
     ax_n = fig.add_subplot(grid[1])
 
-    draw_box(ax_box, config)
     first = frames[0]
+    draw_box(ax_box, config, float(snaps["t"][first]))
+    # a vibrating floor moves from frame to frame
+    floor_line = next(line for line in ax_box.lines if line.get_gid() == GID_FLOOR)
     collections = draw_discs(ax_box, snaps["x"][first], snaps["y"][first], diameter, species,
                              config)
     _format_box_axes(ax_box, config, labels=False)
@@ -159,7 +163,11 @@ def animate_run(
         )
         label.set_text(text)
         cursor.set_xdata([float(snaps["t"][j])] * 2)
-        return [*collections, label, cursor]
+        if config.floor == "vibrating":
+            level = config.floor_amplitude * math.sin(
+                2 * math.pi * config.floor_frequency * float(snaps["t"][j]))
+            floor_line.set_ydata([level, level])
+        return [*collections, label, cursor, floor_line]
 
     animation = FuncAnimation(fig, update, frames=len(frames), blit=False)
     writer = PillowWriter(fps=fps) if suffix == ".gif" else FFMpegWriter(fps=fps)

@@ -48,38 +48,52 @@ def species_label(config: SimulationConfig, index: int) -> str:
 
 
 def n_left_of(x: ArrayLike, species: ArrayLike, config: SimulationConfig) -> NDArray[np.float64]:
-    """Fraction of each species in box L (centre at ``x < W/2``), shape (S,)."""
+    """Fraction of each species in box L (the first compartment: centre at ``x <
+    W/2`` for the paper's box), shape (S,)."""
     x = np.asarray(x, dtype=float)
     species = np.asarray(species)
     out = np.empty(len(config.species))
     for s in range(len(config.species)):
         mine = species == s
-        out[s] = np.mean(x[mine] < config.W / 2) if np.any(mine) else math.nan
+        out[s] = np.mean(x[mine] < config.boundaries[0]) if np.any(mine) else math.nan
     return out
 
 
-def draw_box(ax: Any, config: SimulationConfig) -> None:
-    """Draw the walls, the thermal floor and the partition with its corner.
+def draw_box(ax: Any, config: SimulationConfig, t: float | None = None) -> None:
+    """Draw the walls, the floor and every partition segment with its corners.
 
     Parameters
     ----------
     ax : matplotlib Axes
     config : SimulationConfig
-        Supplies ``W``, ``H`` and the partition height.
+        Supplies ``W``, ``H``, the partition segments and the floor.
+    t : float, optional
+        Time of the picture: a vibrating floor is drawn where it is then, at
+        ``a sin(2 pi f t)`` (at its mean height 0 without ``t``).
     """
-    W, H, h = config.W, config.H, config.wall_height
+    W, H = config.W, config.H
     ax.plot([0, 0, W, W], [0, H, H, 0], color=WALL_COLOR, lw=1.5, gid=GID_WALLS,
             solid_joinstyle="miter", zorder=3)
-    floor_label = "thermal floor" if config.floor == "thermal" else "floor"
-    ax.plot([0, W], [0, 0], color=FLOOR_COLOR if config.floor == "thermal" else WALL_COLOR,
+    floor_y = 0.0
+    if config.floor == "vibrating" and t is not None:
+        floor_y = config.floor_amplitude * math.sin(2 * math.pi * config.floor_frequency * t)
+    floor_label = {"thermal": "thermal floor", "vibrating": "vibrating floor"}.get(
+        config.floor, "floor")
+    ax.plot([0, W], [floor_y, floor_y],
+            color=FLOOR_COLOR if config.floor != "elastic" else WALL_COLOR,
             lw=2.5, gid=GID_FLOOR, label=floor_label, zorder=3, solid_capstyle="butt")
-    if h > 0:
-        ax.plot([W / 2, W / 2], [0, h], color=WALL_COLOR, lw=1.5, gid=GID_PARTITION,
+    for p in config.layout:
+        bottom = min(p.bottom, floor_y) if p.bottom == 0 else p.bottom
+        ax.plot([p.x, p.x], [bottom, p.top], color=WALL_COLOR, lw=1.5, gid=GID_PARTITION,
                 zorder=3)
-        ax.plot([W / 2], [h], "o", color=WALL_COLOR, ms=3, gid=GID_CORNER, zorder=3)
-    for where, name in ((0.25, "L"), (0.75, "R")):
-        ax.text(where * W, 0.97 * H, name, ha="center", va="top", fontsize=14,
-                color="0.75", fontweight="bold", zorder=1)
+        for end in (p.bottom, p.top):
+            if 0 < end < H:
+                ax.plot([p.x], [end], "o", color=WALL_COLOR, ms=3, gid=GID_CORNER, zorder=3)
+    edges = [0.0, *config.boundaries, W]
+    names = ["L", "R"] if len(edges) == 3 else [str(k) for k in range(len(edges) - 1)]
+    for k, name in enumerate(names):
+        ax.text(0.5 * (edges[k] + edges[k + 1]), 0.97 * H, name, ha="center", va="top",
+                fontsize=14, color="0.75", fontweight="bold", zorder=1)
 
 
 def draw_discs(
@@ -199,7 +213,7 @@ def plot_snapshot(
         width = 5.0
         _, ax = plt.subplots(figsize=(width, width * config.H / config.W + 0.8),
                              constrained_layout=True)
-    draw_box(ax, config)
+    draw_box(ax, config, time)
     draw_discs(ax, x, y, diameter, species, config)
     _format_box_axes(ax, config)
     if title is None:
