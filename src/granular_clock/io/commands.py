@@ -59,7 +59,10 @@ def run_summary(path: str | Path) -> dict[str, Any]:
     ``final_time``, ``collisions`` (at the end of the run: the writer's
     ``final_collisions`` attribute; for older files, at the last sample; or ``None``),
     ``history`` (list of the file's writers: package version, command line...),
-    ``n_snapshots``, ``has_checkpoint``, ``checkpoint_meta``, ``config`` (dict).
+    ``n_snapshots``, ``has_checkpoint``, ``checkpoint_meta``, ``config`` (dict),
+    ``box`` (``compartments``, ``boundaries``, ``floor``, and for a vibrating
+    floor ``floor_gamma`` = ``a (2 pi f)^2 / g`` and ``floor_shaking`` = ``(2 pi f
+    a)^2 / (g sigma1)``).
     """
     from granular_clock.io.runfile import read_root_attrs, read_run
 
@@ -81,6 +84,7 @@ def run_summary(path: str | Path) -> dict[str, Any]:
         "has_checkpoint": run.checkpoint_meta is not None,
         "checkpoint_meta": run.checkpoint_meta,
         "config": run.config.to_dict(),
+        "box": box_summary(run.config),
         "history": run.attrs.get("history", []),
     }
 
@@ -90,6 +94,17 @@ def _final_collisions(run, collisions) -> int | None:
     if value is not None:
         return int(value)
     return int(collisions[-1]) if collisions is not None and len(collisions) else None
+
+
+def box_summary(config: Any) -> dict[str, Any]:
+    """The box of a configuration: compartments, their boundaries, the floor and,
+    vibrating, its ``Gamma`` and ``S`` (``floor_gamma``, ``floor_shaking``)."""
+    out: dict[str, Any] = {"compartments": config.n_compartments,
+                           "boundaries": list(config.boundaries), "floor": config.floor}
+    if config.floor == "vibrating":
+        out["floor_gamma"] = config.floor_gamma
+        out["floor_shaking"] = config.floor_shaking
+    return out
 
 
 def _format_number(value: float | None) -> str:
@@ -123,7 +138,12 @@ def info_command(args: argparse.Namespace) -> int:
         f"simulated time  {_format_number(summary['final_time'])}",
         "collisions      " + ("-" if summary["collisions"] is None else str(summary["collisions"])),
         f"snapshots       {summary['n_snapshots']}",
+        f"compartments    {config.n_compartments} (boundaries at x = "
+        f"{', '.join(f'{b:g}' for b in config.boundaries) or '-'})",
     ]
+    if config.floor == "vibrating":
+        lines.append(f"vibrating floor Gamma = a (2 pi f)^2 / g = {config.floor_gamma:.6g}, "
+                     f"S = (2 pi f a)^2 / (g sigma1) = {config.floor_shaking:.6g}")
     for k, entry in enumerate(summary["history"]):
         label = "history" if k == 0 else ""
         lines.append(f"{label:<16}{entry.get('started') or '?'} {entry.get('action', '?')} "

@@ -28,6 +28,11 @@ _FLAGS = {
     "initial": str,
     "initial_file": str,
     "floor": str,
+    "compartments": int,
+    "partition_height": float,
+    "floor_amplitude": float,
+    "floor_frequency": float,
+    "floor_restitution": float,
 }
 
 
@@ -85,7 +90,18 @@ def add_config_arguments(p: argparse.ArgumentParser, *, per_run: str = "") -> No
                    help="initial state (segregated: the paper's Fig. 1a)")
     p.add_argument("--initial-state", dest="initial_file", metavar="RUN.h5",
                    help="start from the final state of this run file")
-    p.add_argument("--floor", choices=["thermal", "elastic"], help="floor type (thermal)")
+    p.add_argument("--floor", choices=["thermal", "elastic", "vibrating"],
+                   help="floor type (thermal)")
+    p.add_argument("--compartments", type=int,
+                   help="K compartments: K - 1 equally spaced partitions (2)")
+    p.add_argument("--partition-height", dest="partition_height", type=float,
+                   help="height of the partitions (H/2; 0: none)")
+    p.add_argument("--floor-amplitude", dest="floor_amplitude", type=float,
+                   help="amplitude a of the vibrating floor a sin(2 pi f t), in sigma1")
+    p.add_argument("--floor-frequency", dest="floor_frequency", type=float,
+                   help="frequency f of the vibrating floor, in sqrt(g/sigma1)")
+    p.add_argument("--floor-restitution", dest="floor_restitution", type=float,
+                   help="restitution of the vibrating floor in [0, 1] (1)")
 
 
 #: SimulationConfig field -> the flag that sets it (named in error messages).
@@ -95,6 +111,9 @@ FLAG_NAMES = {
     "sample_interval": "--sample-interval", "snapshot_interval": "--snapshot-interval",
     "checkpoint_interval": "--checkpoint-interval", "initial": "--initial",
     "initial_file": "--initial-state", "floor": "--floor",
+    "compartments": "--compartments", "partition_height": "--partition-height",
+    "floor_amplitude": "--floor-amplitude", "floor_frequency": "--floor-frequency",
+    "floor_restitution": "--floor-restitution",
 }
 #: Settings a resume may change (the stop criteria and the wall-clock checkpoint
 #: interval: none of them changes the trajectory).
@@ -126,12 +145,18 @@ def config_from_args(args: argparse.Namespace):
     the file give ``duration`` or ``collisions``, so ``--collisions`` alone (or a
     file with only ``collisions``) means no duration limit.
     """
-    from granular_clock.config import SimulationConfig, read_toml
+    from granular_clock.config import FLOOR_KEYS, SimulationConfig, read_toml
 
     data = read_toml(args.config) if args.config else {}
     flags = flag_settings(args)
     if "initial" in flags and "initial_file" not in flags:
         data.pop("initial_file", None)  # --initial over a file's initial_file
+    if "compartments" in flags:
+        data.pop("partitions", None)  # --compartments replaces the file's [[partitions]]
+    if flags.get("floor", "vibrating") != "vibrating":
+        # --floor thermal/elastic over a file's vibrating floor drops its plate keys
+        for key in FLOOR_KEYS:
+            data.pop(key, None)
     data.update(flags)
     if "collisions" in flags and "duration" not in flags and "duration" not in data:
         data["duration"] = None
