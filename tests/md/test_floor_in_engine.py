@@ -11,7 +11,7 @@ state then, since it has been in free flight since: ``v_x`` unchanged and
 ``v_y,out = sqrt(v_y^2 + 2 g (y - r))``.  Repeating with ``set_discs`` (which
 keeps the engine's random stream) gives fresh draws.
 
-The laws (PHYSICS.md's thermal wall): ``v_x`` Gaussian with variance ``T_G/m``,
+The laws (README, "Thermal floor"): ``v_x`` Gaussian with variance ``T_G/m``,
 ``v_y`` Rayleigh with ``<v_y^2> = 2 T_G/m``, for each mass ``m`` (two species,
 masses 1 and 4), with ``T_G = gamma m g H`` (reference mass 1) computed here
 from ``gamma``, ``g`` and ``H``, at ``g = 2`` so that a formula without ``g``

@@ -1,6 +1,6 @@
 """Results do not depend on the TC model's duration ``t_c``, where the model acts.
 
-PHYSICS.md: ``t_c`` must be much smaller than a mean free time and the results
+The TC model's premise: ``t_c`` must be much smaller than a mean free time and the results
 must not depend on it.  That is only worth testing where the TC model acts: in a
 near-homogeneous gas (``gamma = 1``) it makes ~3 collisions in 1e5 elastic, and
 deleting it changes nothing measurable.  Here a cold, strongly dissipative gas

@@ -1,7 +1,8 @@
 """The thermal floor's velocity law, drawn through the pure-Python path of
 ``thermal_floor_velocity`` with the engine's own random stream.
 
-PHYSICS.md: ``v_x = sqrt(T/m) N(0,1)`` and the flux-weighted (Rayleigh) normal
+The thermal wall (README): ``v_x = sqrt(T/m) N(0,1)`` and the flux-weighted (Rayleigh)
+normal
 component ``p(v_y) ∝ v_y exp(-m v_y^2 / 2T)``, for which ``<v_y> = sqrt(pi T / 2m)``
 and ``<v_y^2> = 2 T/m``.  The known mistake ``|N(0, sigma)|`` has ``<v_y^2> = T/m``.
 

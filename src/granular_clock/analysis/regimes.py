@@ -33,7 +33,7 @@ reached ``rho = -0.2`` (median) to -0.54 (worst of 40), a clock whose period
 wanders by 30 % ``rho = -0.7`` (median) to -0.5 (worst of 40, ten cycles).
 Exponential residence times give a cycle CV near ``1/sqrt(2) = 0.71`` (0.57
 measured after smoothing), a clock wandering by 15--30 % gives 0.15--0.3: 0.5
-separates them, and six cycles make the CV meaningful (PHYSICS.md asks for ten
+separates them, and six cycles make the CV meaningful (the preliminary study asks for ten
 per measurement).  An oscillation amplitude of 0.1 is 4.5 (2) binomial standard
 deviations of the small (big) discs, above the noise-driven quasi-cycles of a
 homogeneous state.

@@ -1,4 +1,4 @@
-"""Power spectrum as the Fourier transform of the autocorrelation (PHYSICS.md §3).
+"""Power spectrum as the Fourier transform of the autocorrelation (paper, Fig. 2a).
 
 :class:`Spectrum` follows the freud pattern: configure in ``__init__``,
 ``compute(t, signal)`` returns ``self``, results are read-only properties that

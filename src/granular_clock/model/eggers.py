@@ -1,4 +1,4 @@
-"""One-component Eggers model (paper, section 3; PHYSICS.md section 2).
+"""One-component Eggers model (paper, section 3).
 
 ``dn/dt = -n F(n) + (1-n) F(1-n)`` with the escape rate ``F(n) = exp(-n^2 / A)``
 (the two-component rate at ``m = 0``; the paper leaves ``F`` open, requiring only

@@ -5,7 +5,7 @@ big discs in box L (dimensionless, in [0, 1]); ``s_L``, ``s_R`` the formal
 segregation variables.  Time is the model's own dimensionless time.
 
 Escape rate ``F(n, m) = exp(-(n**2 + R m**2) / A)``, and (default
-``variant="relaxation"``, PHYSICS.md section 2)::
+``variant="relaxation"``, docs/model.md)::
 
     dn/dt   = -n F(n,m) (1 - s_L) + (1-n) F(1-n,1-m) (1 - s_R)
     dm/dt   = -m F(n,m) (1 + s_L) + (1-m) F(1-n,1-m) (1 + s_R)

@@ -1,6 +1,6 @@
 """numba kernels: scalar vector field, fixed-step Heun (noise) and RK4 (grids).
 
-Plain functions on floats and arrays, no configs or files (STYLE.md).  They
+Plain functions on floats and arrays, no configs or files.  They
 compute the same field as :func:`granular_clock.model.equations.rhs_array`; a
 test checks that they agree.
 """
