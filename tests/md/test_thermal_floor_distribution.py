@@ -2,8 +2,7 @@
 ``thermal_floor_velocity`` with the engine's own random stream.
 
 The thermal wall (README): ``v_x = sqrt(T/m) N(0,1)`` and the flux-weighted (Rayleigh)
-normal
-component ``p(v_y) ∝ v_y exp(-m v_y^2 / 2T)``, for which ``<v_y> = sqrt(pi T / 2m)``
+normal component ``p(v_y) ∝ v_y exp(-m v_y^2 / 2T)``, for which ``<v_y> = sqrt(pi T / 2m)``
 and ``<v_y^2> = 2 T/m``.  The known mistake ``|N(0, sigma)|`` has ``<v_y^2> = T/m``.
 
 This checks the function; ``test_floor_in_engine.py`` checks its call in the event
