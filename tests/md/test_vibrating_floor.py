@@ -171,6 +171,18 @@ def period_one(gamma, e, n=1):
     return u, T
 
 
+def _off_period_one(gamma, e=0.8):
+    """400 bounces of a disc started 0.05 rad off the period-1 orbit (the right
+    speed at the wrong phase): ``(times, a, w, heights, u, T)``."""
+    u, T = period_one(gamma, e)
+    w = 2 * math.pi
+    a = gamma * G / w**2
+    phi = math.acos(u / (a * w))
+    times, a, w, heights = bouncing_ball(gamma, e, (phi + 0.05) / w,
+                                         0.5 * G * T + a * w * math.cos(phi + 0.05), 400)
+    return times, a, w, heights, u, T
+
+
 @pytest.mark.parametrize("gamma", [0.5, 0.7, 0.9])
 def test_bouncing_ball_locks_to_the_plate_period(gamma):
     """e = 0.8: the period-1 orbit exists for Gamma > pi 0.2 / 1.8 = 0.35 and is
@@ -179,13 +191,7 @@ def test_bouncing_ball_locks_to_the_plate_period(gamma):
     speed at the wrong phase), the disc locks: flight times equal to the plate
     period and the plate velocity at impact the analytic one, to 1e-9 (the
     perturbation decays by sqrt(e) = 0.89 a bounce, 1e-15 after 300)."""
-    e = 0.8
-    u, T = period_one(gamma, e)
-    w = 2 * math.pi
-    a = gamma * G / w**2
-    phi = math.acos(u / (a * w))
-    times, a, w, heights = bouncing_ball(gamma, e, (phi + 0.05) / w,
-                                         0.5 * G * T + a * w * math.cos(phi + 0.05), 400)
+    times, a, w, heights, u, T = _off_period_one(gamma)
     flights = np.diff(times[-50:])
     assert np.allclose(flights, T, atol=1e-9)
     assert np.allclose(a * w * np.cos(w * times[-50:]), u, atol=1e-9)
@@ -199,13 +205,7 @@ def test_bouncing_ball_period_doubles(gamma):
     between two times T1 != T2 with T1 + T2 = 2 plate periods (period 2), for a
     disc started 0.05 rad off the now unstable period-1 orbit (from farther away
     it can end on other attractors, e.g. a period-3 orbit at these Gamma)."""
-    e = 0.8
-    u, T = period_one(gamma, e)
-    w = 2 * math.pi
-    a = gamma * G / w**2
-    phi = math.acos(u / (a * w))
-    times, a, w, heights = bouncing_ball(gamma, e, (phi + 0.05) / w,
-                                         0.5 * G * T + a * w * math.cos(phi + 0.05), 400)
+    times, a, w, heights, u, T = _off_period_one(gamma)
     flights = np.diff(times[-51:])
     assert np.allclose(flights[:-1] + flights[1:], 2 * T, atol=1e-9)
     assert np.allclose(flights[2:], flights[:-2], atol=1e-9)
