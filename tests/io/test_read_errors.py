@@ -79,9 +79,11 @@ def test_hdf5_file_of_another_format(tmp_path):
 
 
 def test_newer_format_version(run_file):
+    from granular_clock.io import FORMAT_VERSION
+
     with h5py.File(run_file, "r+") as f:
-        f.attrs["format_version"] = 2
-    _refused(run_file, "format_version 2, newer than")
+        f.attrs["format_version"] = FORMAT_VERSION + 1
+    _refused(run_file, f"format_version {FORMAT_VERSION + 1}, newer than")
     with pytest.raises(FileFormatError, match="newer than"):
         open_timeseries(run_file)
 

@@ -11,6 +11,7 @@ import pytest
 from granular_clock import __version__
 from granular_clock.config import SimulationConfig
 from granular_clock.io import FORMAT, FORMAT_VERSION, read_run, write_run
+from granular_clock.io.runfile import WHOLE_FILE_FORMAT_VERSION
 
 
 def assert_same_array(actual, expected):
@@ -72,7 +73,7 @@ def test_checkpoint_is_not_loaded_unless_asked(run_file, run_kwargs):
 def test_file_uses_the_documented_names(run_file, small_config, event_kinds):
     with h5py.File(run_file, "r") as f:
         assert f.attrs["format"] == FORMAT
-        assert f.attrs["format_version"] == FORMAT_VERSION
+        assert f.attrs["format_version"] == WHOLE_FILE_FORMAT_VERSION <= FORMAT_VERSION
         assert f.attrs["package_version"] == __version__
         assert SimulationConfig.from_json(f.attrs["config"]) == small_config
         assert not f.attrs["complete"]

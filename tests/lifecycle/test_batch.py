@@ -81,13 +81,43 @@ def test_a_damaged_event_queue_is_refused_not_run_for_ever(tmp_path, capsys):
     path = tmp_path / "run.h5"
     assert main(["simulate", *SMALL, "--gamma", "0.5", "--duration", "10", "--quiet",
                  "--out", str(path)]) == 0
-    with h5py.File(path, "r+") as f:
-        f["checkpoint/tree"][...] = 0
+    _zero_committed_tree(path, restamp=True)  # checksums made to agree: the engine's check
     before = path.read_bytes()
     status = main(["simulate", "--resume", str(path), "--duration", "20", "--quiet"])
     err = capsys.readouterr().err
     assert status == 2
     assert "event queue" in err and len(err.strip().splitlines()) == 1
+    assert path.read_bytes() == before
+
+
+def _zero_committed_tree(path, restamp: bool) -> None:
+    """Zero the event queue of the committed checkpoint; with ``restamp`` also
+    rewrite the checksums so that only the engine's own check can notice."""
+    from granular_clock.io.appender import _C, _commit_crc, _crc, read_commit
+
+    with h5py.File(path, "r+") as f:
+        commit = read_commit(f)
+        slot = f[f"checkpoint/slot{commit['slot']}"]
+        slot["tree"][...] = 0
+        if restamp:
+            fields = f["checkpoint/commit"][()]
+            fields[_C["slot_crc"]] = _crc({k: slot[k][()] for k in slot})
+            fields[_C["commit_crc"]] = _commit_crc(fields)
+            f["checkpoint/commit"][...] = fields
+
+
+def test_a_checkpoint_damaged_on_disk_is_refused_by_its_checksum(tmp_path, capsys):
+    """Bytes of the committed checkpoint changed behind the writer's back: the slot's
+    CRC-32 no longer matches, and resume says so in one line (exit 2)."""
+    path = tmp_path / "run.h5"
+    assert main(["simulate", *SMALL, "--gamma", "0.5", "--duration", "10", "--quiet",
+                 "--out", str(path)]) == 0
+    _zero_committed_tree(path, restamp=False)
+    before = path.read_bytes()
+    status = main(["simulate", "--resume", str(path), "--duration", "20", "--quiet"])
+    err = capsys.readouterr().err
+    assert status == 2
+    assert "checksum mismatch" in err and len(err.strip().splitlines()) == 1
     assert path.read_bytes() == before
 
 

@@ -50,8 +50,11 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Value of the root attribute ``format`` of every run file.
 FORMAT = "granular_clock.run"
-#: Layout version written by this code; files with a larger one are refused.
-FORMAT_VERSION = 1
+#: Newest layout version this code reads; files with a larger one are refused.
+#: :func:`write_run` writes version 1 (the whole file at once); append-only
+#: files (:mod:`granular_clock.io.appender`) are version 2.
+FORMAT_VERSION = 2
+WHOLE_FILE_FORMAT_VERSION = 1
 
 UNITS = {
     "length": "sigma1 (small-disc diameter)",
@@ -296,7 +299,7 @@ def _prepare_root_attrs(
     config_dict = config.to_dict()
     attrs: dict[str, Any] = {
         "format": FORMAT,
-        "format_version": np.int64(FORMAT_VERSION),
+        "format_version": np.int64(WHOLE_FILE_FORMAT_VERSION),
         "package_version": __version__,
         "config": config.to_json(),
         "complete": np.bool_(bool(complete)),
@@ -603,7 +606,13 @@ def _open(path: Path) -> h5py.File:
     if path.is_dir():
         raise FileFormatError(f"run file '{path}' is a directory, not an HDF5 file")
     try:
-        f = h5py.File(path, "r")
+        try:
+            f = h5py.File(path, "r")
+        except OSError as exc:
+            if "already open for write" not in str(exc):
+                raise
+            # an append-only file being written (or whose writer was killed)
+            f = h5py.File(path, "r", swmr=True)
     except OSError as exc:
         raise FileFormatError(
             f"run file '{path}' is not a readable HDF5 file (corrupt or truncated?): {exc}"
@@ -634,16 +643,20 @@ def _check_format(f: h5py.File, path: Path) -> None:
         )
 
 
-def _read_group(group: h5py.Group, skip: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
+def _read_group(group: h5py.Group, skip: tuple[str, ...] = (),
+                rows: int | None = None) -> dict[str, np.ndarray]:
+    """Every dataset of ``group`` (but ``skip``), the first ``rows`` rows of each
+    (the committed ones of an append-only file) if given."""
     out = {}
     for key, item in group.items():
         if key in skip or not isinstance(item, h5py.Dataset):
             continue
-        out[key] = item[()]
+        out[key] = item[()] if rows is None or item.ndim == 0 else item[:rows]
     return out
 
 
-def read_run(path: str | Path, *, load_checkpoint: bool = False) -> RunData:
+def read_run(path: str | Path, *, load_checkpoint: bool = False,
+             load_snapshots: bool = True) -> RunData:
     """Read a run file written by :func:`write_run`.
 
     Parameters
@@ -652,6 +665,9 @@ def read_run(path: str | Path, *, load_checkpoint: bool = False) -> RunData:
         The run file.
     load_checkpoint : bool
         Also load the checkpoint arrays (needed to resume; can be large).
+    load_snapshots : bool
+        Load the snapshots (``False``: ``snapshots`` is a
+        :class:`LazySnapshots` that reads a field from the file when asked).
 
     Returns
     -------
@@ -668,14 +684,15 @@ def read_run(path: str | Path, *, load_checkpoint: bool = False) -> RunData:
     f = _open(path)
     try:
         with f:
-            return _read_open_run(f, path, load_checkpoint)
+            return _read_open_run(f, path, load_checkpoint, load_snapshots)
     except FileFormatError:
         raise
     except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
         raise FileFormatError(f"run file '{path}' is damaged or incomplete: {exc}") from exc
 
 
-def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
+def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
+                   load_snapshots: bool = True) -> RunData:
     for group in ("timeseries", "final"):
         if group not in f:
             raise FileFormatError(f"run file '{path}' has no '{group}' group")
@@ -685,7 +702,16 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
     except (KeyError, ValueError, TypeError) as exc:  # UserInputError is a ValueError
         raise FileFormatError(f"run file '{path}' has a bad 'config' attribute: {exc}") from exc
 
-    timeseries: dict[str, Any] = _read_group(f["timeseries"], skip=_TIMESERIES_DIMENSIONS)
+    from granular_clock.io.appender import read_commit, read_slot
+
+    try:
+        commit = read_commit(f)
+    except ValueError as exc:
+        raise FileFormatError(f"run file '{path}': {exc}") from exc
+    rows = None if commit is None else commit["n_samples"]
+    frames = None if commit is None else commit["n_frames"]
+    timeseries: dict[str, Any] = _read_group(f["timeseries"], skip=_TIMESERIES_DIMENSIONS,
+                                             rows=rows)
     if "t" not in timeseries:
         raise FileFormatError(f"run file '{path}' has no 'timeseries/t' dataset")
     for key in list(timeseries):
@@ -696,7 +722,13 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
 
     snapshots = None
     if "snapshots" in f:
-        snapshots = _read_group(f["snapshots"], skip=("frame", "disc"))
+        if load_snapshots:
+            snapshots = _read_group(f["snapshots"], skip=("frame", "disc"), rows=frames)
+            if frames == 0:  # an append-only file of a run without snapshots
+                snapshots = None
+        elif "t" in f["snapshots"] and (frames if frames is not None
+                                        else f["snapshots/t"].shape[0]):
+            snapshots = LazySnapshots(path, frames)
 
     final: dict[str, Any] = _read_group(f["final"], skip=("disc",))
     missing = sorted(set(FINAL_LAYOUT) - set(final))
@@ -705,7 +737,39 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
     final["t"] = np.float64(f["final"].attrs["t"])
 
     checkpoint = checkpoint_meta = None
-    if "checkpoint" in f:
+    if commit is not None:
+        from granular_clock.io.appender import read_changes
+
+        changes = read_changes(f, commit)
+        if changes:
+            attrs["changes"] = json.dumps(changes)
+        complete = bool(commit["complete"])
+        attrs["complete"] = complete
+        attrs["final_collisions"] = commit["final_collisions"]
+        stopped = str(attrs.pop("stopped_by", "")).strip()
+        if complete and stopped:
+            attrs["stopped_by"] = stopped
+        slot = None
+        if commit["slot"] >= 0 and (load_checkpoint or not complete):
+            try:
+                slot = read_slot(f, commit)
+            except ValueError as exc:
+                raise FileFormatError(f"run file '{path}': {exc}") from exc
+        if slot is not None and not complete:  # the state at the last checkpoint
+            for key in ("x", "y", "vx", "vy"):
+                final[key] = slot[f"final_{key}"]
+            final["t"] = np.float64(slot["clock"][0])
+        if slot is not None:
+            checkpoint_meta = json.loads(_decode(f["checkpoint"].attrs.get("meta", "{}")))
+            checkpoint_meta.update(next_sample=commit["next_sample"],
+                                   next_snapshot=commit["next_snapshot"])
+            if load_checkpoint:
+                checkpoint = {k: v for k, v in slot.items() if not k.startswith("final_")}
+        elif load_checkpoint:
+            raise FileFormatError(
+                f"run file '{path}' has no checkpoint to resume from (its writer was "
+                "stopped before the first one)")
+    elif "checkpoint" in f:
         checkpoint_meta = json.loads(_decode(f["checkpoint"].attrs.get("meta", "{}")))
         if load_checkpoint:
             checkpoint = _read_group(f["checkpoint"])
@@ -715,7 +779,8 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
             f"(complete={bool(attrs.get('complete'))})"
         )
 
-    json_names = json.loads(attrs.get("json_attrs", "[]"))
+    json_names = json.loads(attrs.get("json_attrs", "[]")) + (["changes"] if "changes" in attrs
+                                                                else [])
     config_keys = set(config.to_dict())
     other = {}
     for key, value in attrs.items():
@@ -723,6 +788,8 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
             continue
         other[key] = json.loads(value) if key in json_names or key == "units" else value
 
+    if "changes" in other:  # changes made to the running simulation, after the writers
+        other["history"] = list(other.get("history") or []) + list(other["changes"])
     return RunData(
         path=path,
         config=config,
@@ -736,6 +803,35 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool) -> RunData:
         checkpoint_meta=checkpoint_meta,
         attrs=other,
     )
+
+
+class LazySnapshots(Mapping):
+    """The snapshots of a run file, read field by field when asked (``x``,
+    ``y``, ``vx``, ``vy`` [frames, N], ``t`` [frames]): a run's snapshots can be
+    larger than memory.  Each access opens the file and reads one array."""
+
+    def __init__(self, path: str | Path, frames: int | None = None) -> None:
+        self.path = Path(path)
+        self.frames = frames
+        with _open(self.path) as f:
+            self._keys = [k for k in f["snapshots"] if k not in ("frame", "disc")]
+            if self.frames is None:
+                self.frames = int(f["snapshots/t"].shape[0])
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        if key not in self._keys:
+            raise KeyError(key)
+        with _open(self.path) as f:
+            return f["snapshots"][key][: self.frames]
+
+    def __iter__(self):
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
+
+    def __repr__(self) -> str:
+        return f"LazySnapshots({str(self.path)!r}, frames={self.frames})"
 
 
 def _is_extra_dimension(dataset: h5py.Dataset) -> bool:
@@ -774,17 +870,32 @@ def open_timeseries(path: str | Path) -> xarray.Dataset:
     """
     import xarray
 
+    from granular_clock.io.appender import read_commit
+
     path = Path(path)
     root = read_root_attrs(path)
+    with _open(path) as f:
+        live = f.swmr_mode
+        try:
+            commit = read_commit(f)
+        except ValueError as exc:
+            raise FileFormatError(f"run file '{path}': {exc}") from exc
     try:
         with xarray.open_dataset(
-            path, group="timeseries", engine="h5netcdf", phony_dims="access"
+            path, group="timeseries", engine="h5netcdf", phony_dims="access",
+            **({"driver_kwds": {"swmr": True}} if live else {}),
         ) as dataset:
+            if commit is not None:  # only the committed rows of an append-only file
+                dataset = dataset.isel(sample=slice(0, commit["n_samples"]))
             dataset = dataset.load()
     except (OSError, KeyError, ValueError) as exc:
         raise FileFormatError(f"run file '{path}': cannot open /timeseries: {exc}") from exc
     if "t" in dataset.data_vars:
         dataset = dataset.set_coords("t")
+    if commit is not None:
+        root["complete"] = bool(commit["complete"])
+        root["final_collisions"] = commit["final_collisions"]
+        root["stopped_by"] = str(root.get("stopped_by", "")).strip()
     for key, value in root.items():
         if isinstance(value, bool):
             value = int(value)  # netCDF attributes cannot be bool

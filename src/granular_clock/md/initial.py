@@ -69,6 +69,7 @@ def place_discs(
         When a disc finds no free place after ``max_attempts`` tries.
     """
     n = radius.shape[0]
+    _check_packing(radius, regions)
     x = np.full(n, np.nan)
     y = np.full(n, np.nan)
     grid = _Grid(W, H, 2.0 * float(radius.max()))
@@ -110,6 +111,37 @@ def place_discs(
                 f"box (W, H) or fewer/smaller discs"
             )
     return x, y
+
+
+#: Coverage at which random sequential placement of equal discs jams (the
+#: asymptotic RSA limit in 2-D, 0.5472; Hinrichsen, Feder and Jossang 1986):
+#: no random placement gets past it, whatever the number of tries.
+RSA_JAMMING = 0.5472
+#: The same bound for a region holding discs of several sizes, placed biggest
+#: first: small discs fill the gaps between big ones, so the limit is higher;
+#: 0.70 is above what random placement of mixtures reaches in practice.
+RSA_MIXTURE_BOUND = 0.70
+
+
+def _check_packing(radius: np.ndarray, regions: list[tuple[float, float, float, float]]) -> None:
+    """Refuse at once a region whose discs cover more than random placement can
+    reach (it would otherwise fail only after minutes of tries)."""
+    groups: dict[tuple[float, float, float, float], list[int]] = {}
+    for i, region in enumerate(regions):
+        groups.setdefault(tuple(float(v) for v in region), []).append(i)
+    for (x0, x1, y0, y1), members in groups.items():
+        area = (x1 - x0) * (y1 - y0)
+        r = radius[members]
+        covered = float(np.sum(math.pi * r**2))
+        mixed = bool(np.ptp(r) > 0)
+        bound = RSA_MIXTURE_BOUND if mixed else RSA_JAMMING
+        if area > 0 and covered / area > bound:
+            raise UserInputError(
+                f"{len(members)} discs cover {covered / area:.0%} of their region "
+                f"x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}]; random placement cannot "
+                f"exceed about {bound:.0%}{' for a mixture' if mixed else ''}: use a "
+                "larger box (W, H) or fewer/smaller discs"
+            )
 
 
 def maxwell_velocities(

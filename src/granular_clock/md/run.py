@@ -152,98 +152,6 @@ class RunResult:
                            ax=ax, title=f"gamma = {self.config.gamma:g}")
 
 
-class _Recorder:
-    """Accumulates samples and snapshots; rebuilt from a file on resume.
-
-    Per sample: ``occupancy``, ``compartment_temperature`` and
-    ``compartment_height`` [S, K] for the ``K`` compartments; ``n_left`` [S] is
-    the first compartment's occupancy, and ``mean_height`` [S, 2] (the two boxes)
-    is written for two compartments only.
-    """
-
-    def __init__(self, n_species: int, n_compartments: int = 2) -> None:
-        self.t: list[float] = []
-        self.temperature: list[np.ndarray] = []
-        self.occupancy: list[np.ndarray] = []
-        self.compartment_temperature: list[np.ndarray] = []
-        self.compartment_height: list[np.ndarray] = []
-        self.collisions: list[int] = []
-        self.events: list[np.ndarray] = []
-        self.snap_t: list[float] = []
-        self.snap: dict[str, list[np.ndarray]] = {k: [] for k in ("x", "y", "vx", "vy")}
-        self.n_species = n_species
-        self.n_compartments = n_compartments
-
-    def sample(self, sim: Simulation) -> None:
-        obs = sim.observe()
-        self.t.append(sim.time)
-        self.temperature.append(obs["temperature"])
-        self.occupancy.append(obs["occupancy"])
-        self.compartment_temperature.append(obs["compartment_temperature"])
-        self.compartment_height.append(obs["mean_height"])
-        self.collisions.append(sim.collisions)
-        self.events.append(sim.state["counts"].copy())
-
-    def snapshot(self, sim: Simulation) -> None:
-        snap = sim.snapshot()
-        self.snap_t.append(sim.time)
-        for k in self.snap:
-            self.snap[k].append(snap[k])
-
-    def timeseries(self) -> dict[str, Any]:
-        S = self.n_species
-        K = self.n_compartments
-
-        def table(rows: list[np.ndarray]) -> np.ndarray:
-            return np.array(rows, dtype=np.float64).reshape(-1, S, K)
-
-        occupancy = table(self.occupancy)
-        out = {
-            "t": np.array(self.t, dtype=np.float64),
-            "n_left": np.ascontiguousarray(occupancy[:, :, 0]),
-            "temperature": np.array(self.temperature, dtype=np.float64).reshape(-1, S),
-        }
-        if K == 2:
-            out["mean_height"] = table(self.compartment_height)
-        out.update({
-            "occupancy": occupancy,
-            "compartment_temperature": table(self.compartment_temperature),
-            "compartment_height": table(self.compartment_height),
-            "collisions": np.array(self.collisions, dtype=np.int64),
-            "events": np.array(self.events, dtype=np.int64).reshape(-1, len(EVENT_KINDS)),
-            "event_kinds": list(EVENT_KINDS),
-        })
-        return out
-
-    def snapshots(self) -> dict[str, np.ndarray] | None:
-        if not self.snap_t:
-            return None
-        out = {"t": np.array(self.snap_t)}
-        out.update({k: np.array(v) for k, v in self.snap.items()})
-        return out
-
-    def restore(self, timeseries: dict[str, Any], snapshots: dict[str, np.ndarray] | None) -> None:
-        self.t = list(np.asarray(timeseries["t"], dtype=np.float64))
-        self.temperature = list(np.asarray(timeseries["temperature"]))
-        if "occupancy" in timeseries:
-            self.occupancy = list(np.asarray(timeseries["occupancy"]))
-            self.compartment_temperature = list(
-                np.asarray(timeseries["compartment_temperature"]))
-            self.compartment_height = list(np.asarray(timeseries["compartment_height"]))
-        else:  # a file written before the compartment series: two boxes
-            left = np.asarray(timeseries["n_left"], dtype=np.float64)
-            self.occupancy = list(np.stack([left, 1.0 - left], axis=-1))
-            self.compartment_temperature = list(np.full((left.shape[0], self.n_species, 2),
-                                                        np.nan))
-            self.compartment_height = list(np.asarray(timeseries["mean_height"]))
-        self.collisions = list(np.asarray(timeseries["collisions"], dtype=np.int64))
-        self.events = list(np.asarray(timeseries["events"], dtype=np.int64))
-        if snapshots is not None:
-            self.snap_t = list(np.asarray(snapshots["t"]))
-            for k in self.snap:
-                self.snap[k] = list(np.asarray(snapshots[k]))
-
-
 class _SignalFlag:
     """Turns SIGINT/SIGTERM into a flag checked between chunks of compiled work."""
 
@@ -380,6 +288,428 @@ def history_entry(action: str, *, command: str | None, sim: Simulation,
     return entry
 
 
+#: A run with a file commits a checkpoint early when the snapshots waiting to be
+#: written reach this many bytes, or the samples this many rows: what a run
+#: keeps in memory stays bounded whatever its length.
+SNAPSHOT_BUFFER_BYTES = 64 << 20
+SAMPLE_BUFFER_ROWS = 100_000
+
+
+class Run:
+    """A simulation plus the operations attached to it (the run's whole life).
+
+    :func:`simulate` builds one with the operations every run has — a
+    :class:`~granular_clock.md.operations.Sampler` on
+    ``Periodic(config.sample_interval)``, a
+    :class:`~granular_clock.md.operations.SnapshotWriter` on
+    ``Periodic(config.snapshot_interval)`` if set, a
+    :class:`~granular_clock.md.operations.Checkpointer` on
+    ``WallClock(config.checkpoint_interval)`` when there is a file, and a
+    :class:`~granular_clock.md.operations.Progress` for the ``progress``
+    callback — and runs it.  Build one yourself to add observables or actions::
+
+        run = Run(config, out="run.h5")
+        run.add_observable(Observable("energy", lambda sim, obs: sim.energy()["total"]))
+        run.add(Action(my_function, EveryCollisions(1_000_000)))
+        result = run.run()
+
+    The parameters are those of :func:`simulate`.  The output is checked when
+    the run is made; the file is locked, created (or, on resume, rebuilt from
+    the source's committed prefix) when :meth:`run` starts.
+
+    Attributes
+    ----------
+    sim : Simulation or None
+        The simulation, once :meth:`run` has started.
+    operations : list of Operation
+    sampler : Sampler
+    """
+
+    def __init__(
+        self,
+        config: SimulationConfig,
+        *,
+        out: str | Path | None = None,
+        resume: bool | str | Path = False,
+        progress: ProgressCallback | None = None,
+        handle_signals: bool = True,
+        overwrite: bool = True,
+        command: str | None = None,
+    ) -> None:
+        from granular_clock.io.preflight import check_output
+        from granular_clock.md.operations import (
+            Checkpointer,
+            Progress,
+            Sampler,
+            SnapshotWriter,
+            builtin_observables,
+        )
+        from granular_clock.md.triggers import Periodic, WallClock
+
+        self.config = config
+        path = None if out is None else Path(out)
+        if resume is not False and resume is not True:
+            source: Path | None = Path(resume)
+        elif resume:
+            if path is None:
+                raise UserInputError("resume needs the run file (out) to continue from")
+            source = path
+        else:
+            source = None
+        forking = False
+        if source is not None and path is not None and source != path:
+            forking = not (path.exists() and source.exists() and os.path.samefile(source, path))
+        if path is not None:
+            check_output(path, overwrite=overwrite or (source is not None and not forking),
+                         must_exist=source is not None and not forking)
+        self.path, self.source, self.forking = path, source, forking
+        self.handle_signals = handle_signals
+        self.command = command
+        self.sim: Simulation | None = None
+        self.sampler = Sampler(Periodic(config.sample_interval),
+                               builtin_observables(config.n_compartments))
+        self.snapshot_writer = (SnapshotWriter(Periodic(config.snapshot_interval))
+                                if config.snapshot_interval is not None else None)
+        self.checkpointer = (Checkpointer(WallClock(config.checkpoint_interval))
+                             if path is not None else None)
+        self.operations: list[Any] = [self.sampler]
+        for op in (self.snapshot_writer, self.checkpointer):
+            if op is not None:
+                self.operations.append(op)
+        if progress is not None:
+            self.operations.append(Progress(progress))
+        self.history: list[dict[str, Any]] = []
+        self.changes: list[dict[str, Any]] = []
+        self._unwritten_changes: list[dict[str, Any]] = []
+        self._writer = None
+        self._stop = False
+
+    # -- composing ---------------------------------------------------------------------
+    def add(self, operation: Any) -> Any:
+        """Attach an operation (an :class:`~granular_clock.md.operations.Operation`);
+        returns it."""
+        from granular_clock.md.operations import Operation
+
+        if not isinstance(operation, Operation):
+            raise UserInputError(f"Run.add: expected an Operation (Action, Sampler...), "
+                                 f"got {operation!r}")
+        self.operations.append(operation)
+        return operation
+
+    def add_observable(self, observable: Any) -> None:
+        """Sample one more :class:`~granular_clock.md.operations.Observable` with the
+        time series (before :meth:`run`)."""
+        if self.sim is not None:
+            raise UserInputError("add observables before the run starts")
+        self.sampler.add(observable)
+
+    def record_change(self, what: dict[str, Any]) -> None:
+        """Write a change of the running simulation (``what``: a JSON-able dict) into
+        the run's history, with the time and collision count it was made at."""
+        entry = {"action": "change", "t": self.sim.time if self.sim else 0.0,
+                 "collisions": self.sim.collisions if self.sim else 0, **dict(what)}
+        self.changes.append(entry)
+        self._unwritten_changes.append(entry)
+
+    def request_stop(self) -> None:
+        """Stop after the current engine call, as if the run had reached its end
+        (``stopped_by = "request"``)."""
+        self._stop = True
+
+    # -- running -----------------------------------------------------------------------
+    def run(self) -> RunResult:
+        """Run to the stop condition; see :func:`simulate` for what is written."""
+        from granular_clock.io.preflight import OutputLock
+
+        lock = OutputLock(self.path) if self.path is not None else None
+        if lock is not None:
+            lock.acquire()
+        try:
+            self._start()
+            return self._loop()
+        finally:
+            if self._writer is not None:
+                try:
+                    self._writer.close()
+                except Exception:  # a file on a full disk may not close cleanly
+                    log.debug("closing %s failed", self.path, exc_info=True)
+            if lock is not None:
+                lock.release()
+
+    def _start(self) -> None:
+        config = self.config
+        prefix = None
+        if self.source is not None:
+            from granular_clock.io import read_run
+
+            saved = read_run(self.source, load_checkpoint=True, load_snapshots=False)
+            if saved.checkpoint is None or saved.checkpoint_meta is None:
+                raise FileFormatError(f"{str(self.source)!r} holds no checkpoint to resume from")
+            _check_resumable(saved.config, config, self.source)
+            sim = Simulation(config, state=saved.checkpoint)
+            _check_extends(config, sim, self.source)
+            meta = saved.checkpoint_meta
+            self.sampler.trigger.index = int(meta["next_sample"])
+            if self.snapshot_writer is not None:
+                self.snapshot_writer.trigger.index = int(meta["next_snapshot"])
+            history = [h for h in saved.attrs.get("history") or []
+                       if h.get("action") != "change"]  # the changes are kept apart
+            if not history:  # a file from before the history: its writer as far as known
+                history = [{"action": "start", "package_version": saved.package_version,
+                            "command": None}]
+            if saved.package_version != __version__:
+                log.warning("%s was written by granular_clock %s; continuing it with %s "
+                            "(recorded in its history)", self.source, saved.package_version,
+                            __version__)
+            history.append(history_entry("fork" if self.forking else "resume",
+                                         command=self.command, sim=sim,
+                                         source=self.source if self.forking else None))
+            self.changes = list(saved.attrs.get("changes") or [])
+            prefix = self._prefix(saved, sim)
+        else:
+            sim = Simulation(config)
+            history = [history_entry("start", command=self.command, sim=sim)]
+        self.sim = sim
+        self.history = history
+        for op in self.operations:
+            if op is self.sampler or op is self.snapshot_writer:
+                continue
+            skip = getattr(op.trigger, "skip_to", None)
+            if skip is not None and self.source is not None:
+                skip(sim.time)
+        self._shapes = self._observable_shapes()
+        if self.path is not None:
+            self._open_writer(prefix)
+
+    def _prefix(self, saved: Any, sim: Simulation) -> dict[str, Any]:
+        """The committed content of the run being resumed, for the new file."""
+        n = saved.n_samples
+        series = dict(saved.timeseries)
+        series.pop("event_kinds", None)
+        declared = {o.name for o in self.sampler.observables}
+        for name in series:
+            if name not in declared:  # sampled by the run's first writer: keep it going
+                from granular_clock.md.operations import Observable
+
+                value = np.asarray(series[name])
+                log.warning("%s: time series %r is not sampled by this run; its new "
+                            "rows are NaN", self.source, name)
+                fill = np.full(value.shape[1:], np.nan if value.dtype.kind == "f" else 0,
+                               dtype=value.dtype)
+                self.sampler.add(Observable(
+                    name, lambda sim, observed, fill=fill: fill,
+                    dims=tuple(f"{name}_dim{k}" for k in range(1, value.ndim)),
+                    shape=value.shape[1:], dtype=value.dtype))
+        for o in self.sampler.observables:
+            if o.name not in series:
+                log.warning("%s has no time series %r: NaN (or 0) for its %d earlier "
+                            "samples", self.source, o.name, n)
+                shape = self._observable_shape(o)
+                series[o.name] = np.full((n, *shape), np.nan if np.dtype(o.dtype).kind == "f"
+                                         else 0, dtype=o.dtype)
+        snapshots = saved.snapshots if self.snapshot_writer is not None else None
+        n_frames = 0 if snapshots is None else len(snapshots["t"])
+        meta = saved.checkpoint_meta
+        return {
+            "timeseries": series,
+            "snapshots": snapshots,
+            "checkpoint": saved.checkpoint,
+            "positions": sim.snapshot(),
+            "changes": self.changes,
+            "commit": {"n_samples": n, "n_frames": n_frames,
+                       "next_sample": int(meta["next_sample"]),
+                       "next_snapshot": int(meta["next_snapshot"]),
+                       "generation": int(meta.get("generation", 0))},
+        }
+
+    def _observable_shape(self, o: Any) -> tuple[int, ...]:
+        sizes = {"species": len(self.config.species), "side": 2,
+                 "compartment": self.config.n_compartments, "kind": len(EVENT_KINDS)}
+        if o.shape:
+            return tuple(int(k) for k in o.shape)
+        try:
+            return tuple(sizes[d] for d in o.dims)
+        except KeyError as exc:
+            raise UserInputError(f"observable {o.name!r}: give the shape of its own axis "
+                                 f"{exc.args[0]!r} (Observable(..., shape=...))") from None
+
+    def _observable_shapes(self) -> dict[str, tuple[int, ...]]:
+        return {o.name: self._observable_shape(o) for o in self.sampler.observables}
+
+    def _open_writer(self, prefix: dict[str, Any] | None) -> None:
+        from granular_clock.io.appender import RunAppender
+
+        sizes: dict[str, int] = {}
+        series = {}
+        for o in self.sampler.observables:
+            shape = self._shapes[o.name]
+            for dim, size in zip(o.dims, shape, strict=True):
+                if sizes.setdefault(dim, size) != size:
+                    raise UserInputError(f"observable {o.name!r}: axis {dim!r} has size "
+                                         f"{size} here and {sizes[dim]} elsewhere")
+            series[o.name] = (o.dims, o.dtype)
+        sim = self.sim
+        try:
+            self._writer = RunAppender(
+                self.path, config=self.config, series=series, sizes=sizes,
+                event_kinds=list(EVENT_KINDS),
+                static={"diameter": sim.diameter, "mass": sim.mass, "species": sim.species},
+                template=sim.state_dict(), extra_attrs={"history": self.history},
+                prefix=prefix,
+            )
+        except OSError as exc:
+            raise OutputError(f"cannot write the run file {str(self.path)!r} "
+                              f"({exc.strerror or exc})") from exc
+        self._unwritten_changes = []
+
+    def checkpoint(self) -> None:
+        """Commit the engine state and everything sampled since the last checkpoint
+        to the run file (nothing without a file)."""
+        if self._writer is None:
+            return
+        self._commit(complete=False)
+
+    def _commit(self, complete: bool, stopped_by: str = "") -> None:
+        sim = self.sim
+        writer = self._writer
+        try:
+            rows = self.sampler.drain(self._shapes)
+            frames = (self.snapshot_writer.drain(self.config.n_discs)
+                      if self.snapshot_writer is not None else None)
+            writer.ensure_space(writer.commit_bytes(rows, frames))
+            writer.append_samples(rows)
+            if frames is not None:
+                writer.append_frames(frames)
+            writer.append_changes(self._unwritten_changes)
+            self._unwritten_changes = []
+            next_snapshot = (self.snapshot_writer.trigger.index
+                             if self.snapshot_writer is not None else 0)
+            if complete:
+                final = {**sim.snapshot(), "t": sim.time}
+                writer.finish(sim.state_dict(), final, next_sample=self.sampler.trigger.index,
+                              next_snapshot=next_snapshot, stopped_by=stopped_by,
+                              final_collisions=sim.collisions)
+            else:
+                writer.checkpoint(sim.state_dict(), sim.snapshot(),
+                                  next_sample=self.sampler.trigger.index,
+                                  next_snapshot=next_snapshot, final_collisions=sim.collisions)
+        except OSError as exc:
+            raise OutputError(
+                f"cannot write the run file {str(self.path)!r} ({exc.strerror or exc}); "
+                "its last checkpoint is kept"
+            ) from exc
+
+    def _loop(self) -> RunResult:
+        from granular_clock.md.triggers import NEVER_COLLISIONS
+
+        config, sim = self.config, self.sim
+        t_end = math.inf if config.duration is None else config.duration
+        budget = config.collisions if config.collisions is not None else NEVER_COLLISIONS
+        start_collisions = sim.collisions
+        started = _time.perf_counter()
+        operations = sorted(self.operations, key=lambda op: op.priority)
+        for op in operations:
+            op.trigger.reset_wall(started)
+        events = FIRST_CALL_EVENTS
+        max_samples, max_frames = memory_budget(config)
+        stopped_by = ""
+        flag = _SignalFlag() if self.handle_signals else None
+        try:
+            if flag is not None:
+                flag.__enter__()
+            self._fire(operations, sim.time, _time.perf_counter(), calls=False)
+            while True:
+                if sim.time >= t_end:
+                    stopped_by = "duration"
+                    break
+                if sim.collisions >= budget:
+                    stopped_by = "collisions"
+                    break
+                if self._stop:
+                    stopped_by = "request"
+                    break
+                target = min([t_end] + [op.trigger.next_time() for op in operations])
+                limit = min([budget] + [op.trigger.next_collisions() for op in operations])
+                call_started = _time.perf_counter()
+                status = sim.step(max(target, sim.time), max_collisions=limit,
+                                  max_events=events)
+                now = _time.perf_counter()
+                if status != STOPPED_BY_TIME and status != STOPPED_BY_COLLISIONS:
+                    # the whole budget was used: aim the next call at CALL_SECONDS
+                    rate = events / max(now - call_started, 1e-6)
+                    events = int(min(max(rate * CALL_SECONDS, MIN_CALL_EVENTS),
+                                     MAX_CALL_EVENTS))
+                if self._writer is None and (
+                        self.sampler.pending >= max_samples
+                        or (self.snapshot_writer is not None
+                            and self.snapshot_writer.pending >= max(max_frames, 1))):
+                    raise _memory_full(config, self.sampler.pending,
+                                       self.snapshot_writer.pending
+                                       if self.snapshot_writer is not None else 0, sim, None)
+                self._fire(operations, t_end, now, calls=True)
+                if flag is not None and flag.signum is not None:
+                    self.checkpoint()
+                    raise RunInterrupted(
+                        f"interrupted at t = {sim.time:.6g} after {sim.collisions} collisions",
+                        flag.signum, self.path,
+                    )
+                if self._writer is not None and (
+                        self.sampler.pending >= SAMPLE_BUFFER_ROWS
+                        or (self.snapshot_writer is not None
+                            and self.snapshot_writer.pending_bytes(config.n_discs)
+                            >= SNAPSHOT_BUFFER_BYTES)):
+                    self.checkpoint()
+        finally:
+            if flag is not None:
+                flag.__exit__()
+        wall = _time.perf_counter() - started
+        return self._result(stopped_by, wall, sim.collisions - start_collisions)
+
+    def _fire(self, operations: list[Any], t_end: float, wall: float, calls: bool) -> None:
+        from granular_clock.md.triggers import EveryCall
+
+        sim = self.sim
+        time, collisions = sim.time, sim.collisions
+        for op in operations:
+            trigger = op.trigger
+            if not calls and isinstance(trigger, EveryCall):
+                continue
+            next_time = trigger.next_time()
+            if next_time > t_end and math.isfinite(next_time):
+                continue  # a grid point beyond the end is never reached
+            if trigger.due(time, collisions, wall):
+                op.act(self)
+                trigger.fired(time, collisions, wall)
+
+    def _result(self, stopped_by: str, wall: float, collisions: int) -> RunResult:
+        sim = self.sim
+        if self._writer is not None:
+            self._commit(complete=True, stopped_by=stopped_by)
+            from granular_clock.io import read_run
+
+            saved = read_run(self.path, load_snapshots=False)
+            timeseries = saved.timeseries
+            snapshots = saved.snapshots
+        else:
+            timeseries = self.sampler.drain(self._shapes)
+            timeseries["event_kinds"] = list(EVENT_KINDS)
+            snapshots = None
+            if self.snapshot_writer is not None and self.snapshot_writer.pending:
+                snapshots = self.snapshot_writer.drain(self.config.n_discs)
+        return RunResult(
+            config=self.config,
+            timeseries=timeseries,
+            final={**sim.final_arrays(), "t": np.float64(sim.time)},
+            snapshots=snapshots,
+            stopped_by=stopped_by,
+            path=self.path,
+            wall_seconds=wall,
+            collisions_this_session=collisions,
+            event_counts=sim.event_counts,
+            history=self.history + self.changes,
+        )
+
+
 def simulate(
     config: SimulationConfig,
     *,
@@ -389,23 +719,27 @@ def simulate(
     handle_signals: bool = True,
     overwrite: bool = True,
     command: str | None = None,
+    operations: list[Any] | tuple[Any, ...] = (),
 ) -> RunResult:
     """Run ``config`` to its stop condition (``duration`` and/or ``collisions``).
 
     The run's life (documented in ``docs/files.md``, "Run lifecycle"): the
     output is checked before the first collision (folder, name, permission,
     :func:`granular_clock.io.preflight.check_output`), the run file is locked
-    for the whole run (a second writer is refused), it is rewritten atomically
-    at every checkpoint, on interruption and at the end, and every writer adds an
-    entry to its ``history`` (package version and command line).
+    for the whole run (a second writer is refused), samples and snapshots are
+    appended to it at every checkpoint (:mod:`granular_clock.io.appender`: a
+    checkpoint's cost does not grow with the run, and a kill at any moment
+    leaves a readable file holding everything up to the last checkpoint), and
+    every writer adds an entry to its ``history`` (package version and command
+    line).  The run is a :class:`Run`; pass ``operations`` to attach more.
 
     Parameters
     ----------
     config : SimulationConfig
     out : path, optional
-        Run file (HDF5, layout in ``docs/files.md``).  Written atomically at every
-        checkpoint (every ``config.checkpoint_interval`` wall seconds), on
-        interruption and at the end; a kill never corrupts what was written.
+        Run file (HDF5, layout in ``docs/files.md``).  Checkpoints are committed
+        every ``config.checkpoint_interval`` wall seconds, on interruption and at
+        the end.
     resume : bool or path
         ``True``: continue the run saved in ``out`` from its checkpoint.  A path
         other than ``out``: continue the run saved there into ``out`` (a fork;
@@ -423,10 +757,14 @@ def simulate(
         ``--overwrite``; ``True`` for the Python API).
     command : str, optional
         Command line recorded in the file's history (default: this process's).
+    operations : sequence of Operation
+        More operations (:mod:`granular_clock.md.operations`: actions, samplers...).
 
     Returns
     -------
     RunResult
+        With a file, ``snapshots`` reads from the file when asked (they may not
+        fit in memory).
 
     Raises
     ------
@@ -437,185 +775,11 @@ def simulate(
         A checkpoint that cannot be written (full disk...); the file keeps its
         last good state.
     """
-    from granular_clock.io.preflight import OutputLock, check_output
-
-    path = None if out is None else Path(out)
-    if resume is not False and resume is not True:
-        source: Path | None = Path(resume)
-    elif resume:
-        if path is None:
-            raise UserInputError("resume needs the run file (out) to continue from")
-        source = path
-    else:
-        source = None
-    forking = False
-    if source is not None and path is not None and source != path:
-        forking = not (path.exists() and source.exists() and os.path.samefile(source, path))
-    if path is not None:
-        check_output(path, overwrite=overwrite or (source is not None and not forking),
-                     must_exist=source is not None and not forking)
-    lock = OutputLock(path) if path is not None else None
-    if lock is not None:
-        lock.acquire()
-    try:
-        return _simulate_locked(config, path, source, forking, progress, handle_signals,
-                                command)
-    finally:
-        if lock is not None:
-            lock.release()
-
-
-def _simulate_locked(
-    config: SimulationConfig,
-    path: Path | None,
-    source: Path | None,
-    forking: bool,
-    progress: ProgressCallback | None,
-    handle_signals: bool,
-    command: str | None,
-) -> RunResult:
-    recorder = _Recorder(len(config.species), config.n_compartments)
-    if source is not None:
-        from granular_clock.io import read_run
-
-        saved = read_run(source, load_checkpoint=True)
-        if saved.checkpoint is None or saved.checkpoint_meta is None:
-            raise FileFormatError(f"{str(source)!r} holds no checkpoint to resume from")
-        _check_resumable(saved.config, config, source)
-        sim = Simulation(config, state=saved.checkpoint)
-        _check_extends(config, sim, source)
-        recorder.restore(saved.timeseries, saved.snapshots)
-        next_sample = int(saved.checkpoint_meta["next_sample"])
-        next_snapshot = int(saved.checkpoint_meta["next_snapshot"])
-        history = list(saved.attrs.get("history") or [])
-        if not history:  # a file from before the history: its writer as far as known
-            history = [{"action": "start", "package_version": saved.package_version,
-                        "command": None}]
-        if saved.package_version != __version__:
-            log.warning("%s was written by granular_clock %s; continuing it with %s "
-                        "(recorded in its history)", source, saved.package_version,
-                        __version__)
-        history.append(history_entry("fork" if forking else "resume", command=command, sim=sim,
-                                     source=source if forking else None))
-    else:
-        sim = Simulation(config)
-        next_sample = 0
-        next_snapshot = 0
-        history = [history_entry("start", command=command, sim=sim)]
-
-    dt = config.sample_interval
-    t_end = math.inf if config.duration is None else config.duration
-    budget = config.collisions if config.collisions is not None else np.iinfo(np.int64).max
-    start_collisions = sim.collisions
-    started = _time.perf_counter()
-    last_checkpoint = started
-
-    def save(complete: bool) -> None:
-        if path is None:
-            return
-        from granular_clock.io import write_run
-
-        try:
-            write_run(
-                path,
-                config=config,
-                timeseries=recorder.timeseries(),
-                final={**sim.final_arrays(), "t": sim.time},
-                snapshots=recorder.snapshots(),
-                checkpoint=sim.state_dict(),
-                checkpoint_meta={"next_sample": next_sample, "next_snapshot": next_snapshot,
-                                 "package_version": __version__},
-                complete=complete,
-                extra_attrs={"history": history, "final_collisions": sim.collisions,
-                             **({"stopped_by": stopped_by} if complete else {})},
-            )
-        except OSError as exc:
-            kept = "its last checkpoint is kept" if path.exists() else "nothing was written"
-            raise OutputError(
-                f"cannot write the run file {str(path)!r} ({exc.strerror or exc}); {kept}"
-            ) from exc
-
-    stopped_by = ""
-    events = FIRST_CALL_EVENTS
-    max_samples, max_frames = memory_budget(config)
-    flag = _SignalFlag() if handle_signals else None
-    try:
-        if flag is not None:
-            flag.__enter__()
-        while True:
-            t_sample = next_sample * dt
-            t_snap = (
-                next_snapshot * config.snapshot_interval
-                if config.snapshot_interval is not None
-                else math.inf
-            )
-            target = min(t_sample, t_snap)
-            if target > t_end:
-                target = t_end
-            # run to the target in calls of bounded wall time
-            out_of_budget = False
-            while sim.time < target:
-                call_started = _time.perf_counter()
-                status = sim.step(target, max_collisions=budget, max_events=events)
-                now = _time.perf_counter()
-                if status != STOPPED_BY_TIME and status != STOPPED_BY_COLLISIONS:
-                    # the whole budget was used: aim the next call at CALL_SECONDS
-                    rate = events / max(now - call_started, 1e-6)
-                    events = int(min(max(rate * CALL_SECONDS, MIN_CALL_EVENTS),
-                                     MAX_CALL_EVENTS))
-                if progress is not None:
-                    progress(sim.time, sim.collisions)
-                if flag is not None and flag.signum is not None:
-                    save(False)
-                    raise RunInterrupted(
-                        f"interrupted at t = {sim.time:.6g} after {sim.collisions} collisions",
-                        flag.signum, path,
-                    )
-                if path is not None and now - last_checkpoint >= config.checkpoint_interval:
-                    save(False)
-                    last_checkpoint = _time.perf_counter()
-                if status == STOPPED_BY_COLLISIONS:
-                    out_of_budget = True
-                    break
-                if status == STOPPED_BY_TIME:
-                    break
-            if out_of_budget:
-                stopped_by = "collisions"
-                break
-            if target == t_sample and t_sample <= t_end:
-                if len(recorder.t) >= max_samples:
-                    save(False)
-                    raise _memory_full(config, len(recorder.t), len(recorder.snap_t), sim,
-                                       path)
-                recorder.sample(sim)
-                next_sample += 1
-            if target == t_snap and t_snap <= t_end:
-                if len(recorder.snap_t) >= max_frames:
-                    save(False)
-                    raise _memory_full(config, len(recorder.t), len(recorder.snap_t), sim,
-                                       path)
-                recorder.snapshot(sim)
-                next_snapshot += 1
-            if sim.time >= t_end:
-                stopped_by = "duration"
-                break
-    finally:
-        if flag is not None:
-            flag.__exit__()
-    wall = _time.perf_counter() - started
-    save(True)
-    return RunResult(
-        config=config,
-        timeseries=recorder.timeseries(),
-        final={**sim.final_arrays(), "t": np.float64(sim.time)},
-        snapshots=recorder.snapshots(),
-        stopped_by=stopped_by,
-        path=path,
-        wall_seconds=wall,
-        collisions_this_session=sim.collisions - start_collisions,
-        event_counts=sim.event_counts,
-        history=history,
-    )
+    run = Run(config, out=out, resume=resume, progress=progress,
+              handle_signals=handle_signals, overwrite=overwrite, command=command)
+    for op in operations:
+        run.add(op)
+    return run.run()
 
 
 #: Config fields that may differ between a planned run and its file when
@@ -647,7 +811,21 @@ def file_state(path: Path, config: SimulationConfig) -> str:
             f"{str(path)!r} holds a run of another configuration ({', '.join(diffs[:4])} "
             "differ); remove it or use another output folder"
         )
-    return "complete" if bool(attrs.get("complete")) else "checkpoint"
+    if bool(attrs.get("complete")):
+        return "complete"
+    from granular_clock.io.appender import read_commit
+    from granular_clock.io.runfile import _open
+
+    try:
+        with _open(path) as f:
+            commit = read_commit(f)
+    except (FileFormatError, OSError, ValueError):
+        return "missing"
+    if commit is not None and commit["complete"]:
+        return "complete"  # killed after its last commit, before its attributes
+    if commit is not None and commit["slot"] < 0:
+        return "missing"  # killed before its first checkpoint: nothing to keep
+    return "checkpoint"
 
 
 def run_or_read(

@@ -1,0 +1,505 @@
+"""Append-only run files: a run writes its samples and snapshots as they are made.
+
+A :class:`RunAppender` keeps the run file open for the run's whole life in
+HDF5's single-writer/multiple-reader (SWMR) mode.  The layout is the run file's
+(``docs/files.md``), with every time series and snapshot dataset chunked and
+growing along its first axis, and the checkpoint in two slots:
+
+    /checkpoint/slot0/<name>, /checkpoint/slot1/<name>
+                              engine state arrays (bit for bit) and the state's
+                              final_x, final_y, final_vx, final_vy [N]
+    /checkpoint/commit        int64 [COMMIT_FIELDS]: which slot holds the last
+                              good checkpoint, how many samples and snapshots it
+                              covers, checksums
+
+A checkpoint appends the rows made since the last one, writes the engine state
+into the slot *not* named by the commit record, flushes, and only then rewrites
+the commit record (one 80-byte chunk) and flushes again.  Its cost is the new rows
+plus the state, whatever the length of the run.  Because SWMR orders HDF5's
+metadata writes so that the file is consistent at every moment, a ``SIGKILL`` at
+any instant leaves a file whose commit record names a complete checkpoint and
+rows that all exist; rows written after the last commit are ignored by
+:func:`granular_clock.io.read_run` and made again, bit for bit, on resume.
+
+Every chunked dataset carries HDF5's Fletcher-32 checksum, and the commit record
+the CRC-32 of its slot, so bytes damaged on disk give a clear read error rather
+than wrong numbers.
+
+While the run goes on (or after it was killed) the file is marked as open for
+writing: :func:`granular_clock.io.read_run` opens it in SWMR-read mode; other
+programs can do the same (``h5py.File(path, "r", swmr=True)``).  A run that ends
+normally closes the file, which then opens in any HDF5 or netCDF-4 reader.
+Resuming or forking a run builds a new file from the source's committed prefix
+(one copy, written to a temporary name and renamed into place).
+"""
+
+from __future__ import annotations
+
+import errno
+import json
+import os
+import zlib
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import h5py
+import numpy as np
+
+from granular_clock.config import SimulationConfig
+from granular_clock.io.atomic import fsync_path, temporary_path
+from granular_clock.io.runfile import (
+    FINAL_LAYOUT,
+    SIDES,
+    SNAPSHOT_LAYOUT,
+    TIMESERIES_LAYOUT,
+    _attach,
+    _label_dimension,
+    _prepare_root_attrs,
+)
+
+#: Layout version of append-only files (``format_version`` root attribute).
+APPEND_FORMAT_VERSION = 2
+
+#: Fields of ``/checkpoint/commit``.
+COMMIT_FIELDS = (
+    "generation",      # number of checkpoints committed
+    "slot",            # 0 or 1: the slot holding the committed state
+    "n_samples",       # committed rows of every /timeseries dataset
+    "n_frames",        # committed rows of every /snapshots dataset
+    "next_sample",     # the sampler's next index (resume)
+    "next_snapshot",   # the snapshot writer's next index (resume)
+    "complete",        # 1 once the run reached its stop condition
+    "slot_crc",        # CRC-32 of the committed slot's bytes
+    "final_collisions",
+    "n_changes",       # committed rows of /changes
+    "commit_crc",      # CRC-32 of the fields above
+)
+_C = {name: k for k, name in enumerate(COMMIT_FIELDS)}
+
+#: Final-state columns kept in each checkpoint slot (positions at the checkpoint).
+SLOT_FINAL = ("x", "y", "vx", "vy")
+
+#: Free space a commit leaves on the disk beyond what it writes (HDF5 allocates
+#: whole chunks and metadata blocks): a commit that would leave less is refused
+#: before it writes anything, so the file keeps its last good state and closes
+#: cleanly.  (HDF5 cannot recover from a write that fails half-way: the library
+#: may crash when such a file is closed.)
+SPACE_MARGIN = 1 << 20
+
+#: Bytes of one record of ``/changes`` (a JSON object).
+CHANGE_BYTES = 1024
+
+#: Target bytes of a chunk of a growing dataset.
+CHUNK_BYTES = 1 << 16
+#: Compression of snapshot chunks: deflate (standard: netCDF-C and every HDF5
+#: reader have it) at its fastest level, after byte shuffling.
+SNAPSHOT_COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+
+_PURE = b"This is a netCDF dimension but not a netCDF variable."
+
+
+def _unlimited_dimension(group: h5py.Group, name: str) -> h5py.Dataset:
+    """A netCDF-4 unlimited dimension without a coordinate variable: readers take
+    its length from the variables attached to it."""
+    dataset = group.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(1024,),
+                                   dtype="f4")
+    dataset.make_scale(_PURE + b"         0")
+    return dataset
+
+
+def _fixed_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
+    dataset = group.create_dataset(name, shape=(size,), dtype="f4")
+    dataset.make_scale(_PURE + f"{size:10d}".encode())
+    return dataset
+
+
+def _growing(group: h5py.Group, name: str, row_shape: tuple[int, ...], dtype: Any,
+             data: np.ndarray | None, **filters: Any) -> h5py.Dataset:
+    row_bytes = max(int(np.prod(row_shape, dtype=np.int64)) * np.dtype(dtype).itemsize, 1)
+    rows = int(max(1, CHUNK_BYTES // row_bytes))
+    initial = 0 if data is None else data.shape[0]
+    dataset = group.create_dataset(
+        name, shape=(initial, *row_shape), maxshape=(None, *row_shape),
+        chunks=(rows, *row_shape), dtype=dtype, fletcher32=True, **filters,
+    )
+    if data is not None and initial:
+        dataset[...] = data
+    return dataset
+
+
+def _crc(arrays: Mapping[str, np.ndarray]) -> int:
+    crc = 0
+    for key in sorted(arrays):
+        crc = zlib.crc32(np.ascontiguousarray(arrays[key]).tobytes(), crc)
+    return crc
+
+
+def _commit_crc(fields: np.ndarray) -> int:
+    return zlib.crc32(np.ascontiguousarray(fields[: _C["commit_crc"]]).tobytes())
+
+
+def read_commit(f: h5py.File) -> dict[str, int] | None:
+    """The commit record of an append-only file as a dict (``None`` if the file
+    has none).  Raises ``ValueError`` if the record is damaged."""
+    if "checkpoint/commit" not in f:
+        return None
+    fields = np.asarray(f["checkpoint/commit"][()], dtype=np.int64)
+    if fields.shape != (len(COMMIT_FIELDS),) or _commit_crc(fields) != int(
+            fields[_C["commit_crc"]]):
+        raise ValueError("its checkpoint commit record is damaged (checksum mismatch)")
+    return {name: int(fields[k]) for name, k in _C.items()}
+
+
+def read_changes(f: h5py.File, commit: Mapping[str, int]) -> list[dict[str, Any]]:
+    """The committed change records of an append-only file."""
+    if "changes" not in f or not commit.get("n_changes"):
+        return []
+    return [json.loads(bytes(row).rstrip(b"\0")) for row in f["changes"][: commit["n_changes"]]]
+
+
+def read_slot(f: h5py.File, commit: Mapping[str, int]) -> dict[str, np.ndarray]:
+    """The arrays of the committed checkpoint slot, checked against its CRC-32."""
+    if commit["slot"] < 0:
+        raise ValueError("it holds no checkpoint yet (killed before its first one)")
+    group = f[f"checkpoint/slot{commit['slot']}"]
+    arrays = {key: group[key][()] for key in group}
+    if _crc(arrays) != commit["slot_crc"]:
+        raise ValueError("its checkpoint is damaged (checksum mismatch)")
+    return arrays
+
+
+class RunAppender:
+    """The writer of one append-only run file (see the module docstring).
+
+    Parameters
+    ----------
+    path : Path
+        The run file.  It is built under a temporary name in the same folder and
+        renamed onto ``path`` once its structure (and any copied prefix) is
+        written, so an existing file is replaced only by a readable one.
+    config : SimulationConfig
+    series : mapping
+        Every time series: ``name -> (dims, dtype)`` with ``dims`` the axes after
+        the sample axis (names among ``species``, ``side``, ``compartment``,
+        ``kind`` or ``<name>_dim<k>`` for others) and their sizes in ``sizes``.
+    sizes : mapping
+        Size of each dimension named in ``series``.
+    event_kinds : list of str
+    static : mapping
+        The constant final columns ``diameter``, ``mass``, ``species`` [N].
+    template : mapping
+        An engine state (``Simulation.state_dict()``): names, dtypes and shapes
+        of the checkpoint arrays.
+    extra_attrs : mapping
+        More root attributes (``history``...), as for :func:`write_run`.
+    prefix : mapping, optional
+        Rows to start from: ``timeseries`` (name -> array), ``snapshots``
+        (name -> array) and ``checkpoint`` (state arrays), ``commit`` (dict), the
+        committed content of the run being resumed or forked.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        config: SimulationConfig,
+        series: Mapping[str, tuple[tuple[str, ...], Any]],
+        sizes: Mapping[str, int],
+        event_kinds: list[str],
+        static: Mapping[str, np.ndarray],
+        template: Mapping[str, np.ndarray],
+        extra_attrs: Mapping[str, Any],
+        prefix: Mapping[str, Any] | None = None,
+    ) -> None:
+        self.path = Path(path)
+        self.config = config
+        self.n_discs = config.n_discs
+        tmp = temporary_path(self.path)
+        prefix = prefix or {}
+        need = sum(np.asarray(a).nbytes for a in template.values()) * 2
+        for part in ("timeseries", "snapshots"):
+            data = prefix.get(part) or {}
+            need += sum(np.asarray(data[k]).nbytes for k in data)
+        self._check_free(self.path, need)
+        self._f = h5py.File(tmp, "w", libver="latest")
+        try:
+            self._build(config, series, sizes, event_kinds, static, template, extra_attrs,
+                        prefix)
+            self._f.flush()
+            fsync_path(tmp)
+            os.replace(tmp, self.path)
+            fsync_path(self.path.parent if str(self.path.parent) else Path("."))
+            self._f.swmr_mode = True
+        except BaseException:
+            self._f.close()
+            tmp.unlink(missing_ok=True)
+            raise
+
+    # -- building ----------------------------------------------------------------------
+    def _build(self, config, series, sizes, event_kinds, static, template, extra_attrs,
+               prefix) -> None:
+        f = self._f
+        attrs, json_names = _prepare_root_attrs(config, False, extra_attrs)
+        attrs["format_version"] = np.int64(APPEND_FORMAT_VERSION)
+        for key, value in attrs.items():
+            f.attrs[key] = value
+        f.attrs["json_attrs"] = json.dumps(json_names)
+        # the attributes finish() rewrites, created now with their final size
+        f.attrs["stopped_by"] = np.bytes_("".ljust(16))
+        f.attrs["final_collisions"] = np.int64(0)
+
+        commit = prefix.get("commit")
+        ts_prefix = prefix.get("timeseries") or {}
+        group = f.create_group("timeseries")
+        group.attrs["description"] = (
+            "observables sampled every sample_interval of simulated time")
+        scales = {"sample": _unlimited_dimension(group, "sample")}
+        labels = {
+            "species": ([s.name for s in config.species], "species names"),
+            "side": (list(SIDES), "box: L = left (x < W/2), R = right (x > W/2)"),
+            "compartment": ([str(k) for k in range(config.n_compartments)],
+                            "compartment, 0 = leftmost: the regions between consecutive "
+                            f"partition positions {list(config.boundaries)}"),
+            "kind": (list(event_kinds), "event kinds"),
+        }
+        self._series: dict[str, h5py.Dataset] = {}
+        for name, (dims, dtype) in series.items():
+            for dim in dims:
+                if dim not in scales:
+                    if dim in labels:
+                        scales[dim] = _label_dimension(group, dim, *labels[dim])
+                    else:
+                        scales[dim] = _fixed_dimension(group, dim, int(sizes[dim]))
+            row = tuple(int(sizes[d]) for d in dims)
+            data = ts_prefix.get(name)
+            if data is not None:
+                data = np.asarray(data, dtype=dtype)[: commit["n_samples"]]
+            dataset = _growing(group, name, row, dtype, data)
+            _attach(dataset, [scales[d] for d in ("sample", *dims)])
+            if name in TIMESERIES_LAYOUT:
+                dataset.attrs["units"] = TIMESERIES_LAYOUT[name][2]
+                dataset.attrs["description"] = TIMESERIES_LAYOUT[name][3]
+            if name != "t":
+                dataset.attrs["coordinates"] = "t"
+            if name == "events":
+                dataset.attrs["kinds"] = json.dumps(list(event_kinds))
+            self._series[name] = dataset
+        self.n_samples = 0 if commit is None else commit["n_samples"]
+
+        snaps = f.create_group("snapshots")
+        snaps.attrs["description"] = "full states every snapshot_interval of simulated time"
+        frame = _unlimited_dimension(snaps, "frame")
+        disc = _fixed_dimension(snaps, "disc", self.n_discs)
+        sn_prefix = prefix.get("snapshots") or {}
+        self._frames: dict[str, h5py.Dataset] = {}
+        for name in SNAPSHOT_LAYOUT:
+            data = sn_prefix.get(name)
+            if data is not None:
+                data = np.asarray(data, dtype=np.float64)[: commit["n_frames"]]
+            if name == "t":
+                dataset = _growing(snaps, name, (), np.float64, data)
+                _attach(dataset, [frame])
+            else:
+                dataset = _growing(snaps, name, (self.n_discs,), np.float64, data,
+                                   **SNAPSHOT_COMPRESSION)
+                _attach(dataset, [frame, disc])
+                dataset.attrs["coordinates"] = "t"
+            dataset.attrs["units"], dataset.attrs["description"] = SNAPSHOT_LAYOUT[name]
+            self._frames[name] = dataset
+        self.n_frames = 0 if commit is None else commit["n_frames"]
+
+        final = f.create_group("final")
+        final.attrs["t"] = np.float64(np.nan)
+        final.attrs["description"] = (
+            "state of every disc at simulated time t (attribute); positions and "
+            "velocities are NaN until the run is complete")
+        fdisc = _fixed_dimension(final, "disc", self.n_discs)
+        self._final: dict[str, h5py.Dataset] = {}
+        for name, (dtype, units, description) in FINAL_LAYOUT.items():
+            if name in static:
+                data = np.asarray(static[name], dtype=dtype)
+            else:
+                data = np.full(self.n_discs, np.nan, dtype=dtype)
+            dataset = final.create_dataset(name, data=data, chunks=(max(self.n_discs, 1),),
+                                           fletcher32=True)
+            _attach(dataset, [fdisc])
+            dataset.attrs["units"], dataset.attrs["description"] = units, description
+            self._final[name] = dataset
+
+        changes = f.create_dataset("changes", shape=(0,), maxshape=(None,), chunks=(64,),
+                                   dtype=f"S{CHANGE_BYTES}", fletcher32=True)
+        changes.attrs["description"] = (
+            "changes made to a running simulation (user actions, the live view): one "
+            "JSON record per row, also listed in the history by read_run")
+        old_changes = [json.dumps(c).encode() for c in prefix.get("changes") or []]
+        if old_changes:
+            changes.resize((len(old_changes),))
+            changes[...] = np.array(old_changes, dtype=f"S{CHANGE_BYTES}")
+        self._changes = changes
+        self.n_changes = len(old_changes)
+
+        ck = f.create_group("checkpoint")
+        ck.attrs["description"] = (
+            "engine state to resume the run, in two slots; /checkpoint/commit names the "
+            "good one (fields: attribute fields)")
+        ck.attrs["meta"] = json.dumps({"package_version": attrs["package_version"]})
+        arrays = dict(template)
+        for name in SLOT_FINAL:
+            arrays[f"final_{name}"] = np.zeros(self.n_discs)
+        self._slots = []
+        self.slot_bytes = int(sum(np.asarray(a).nbytes for a in arrays.values()))
+        for k in range(2):
+            slot = ck.create_group(f"slot{k}")
+            datasets = {}
+            for name, array in arrays.items():
+                array = np.asarray(array)
+                datasets[name] = slot.create_dataset(
+                    name, data=array, chunks=array.shape if array.size else None,
+                    fletcher32=bool(array.size))
+            self._slots.append(datasets)
+        record = ck.create_dataset("commit", shape=(len(COMMIT_FIELDS),), dtype=np.int64,
+                                   chunks=(len(COMMIT_FIELDS),))
+        record.attrs["fields"] = json.dumps(list(COMMIT_FIELDS))
+        self._commit = record
+        self.generation = 0
+        self.slot = 1  # the next checkpoint goes to slot 0
+        if commit is not None:
+            # the resumed state becomes slot 0's committed content
+            state = dict(prefix["checkpoint"])
+            for name in SLOT_FINAL:
+                state[f"final_{name}"] = np.asarray(prefix["positions"][name])
+            state = {name: np.asarray(state[name]) for name in self._slots[0]}
+            self._write_slot(0, state)
+            self.slot = 0
+            self.generation = commit["generation"]
+            self._write_commit(0, commit["next_sample"], commit["next_snapshot"], state, 0, 0)
+        else:  # generation 0, slot -1: no checkpoint yet
+            self._write_commit(-1, 0, 0, {}, 0, 0)
+
+    # -- writing -----------------------------------------------------------------------
+    def ensure_space(self, nbytes: int) -> None:
+        """Raise ``OSError(ENOSPC)`` unless the disk has room for ``nbytes`` more plus
+        :data:`SPACE_MARGIN` (called before a commit writes anything)."""
+        self._check_free(self.path, nbytes)
+
+    @staticmethod
+    def _check_free(path: Path, nbytes: int) -> None:
+        try:
+            st = os.statvfs(path.parent if str(path.parent) else ".")
+        except OSError:
+            return
+        free = st.f_bavail * st.f_frsize
+        if free < nbytes + SPACE_MARGIN:
+            raise OSError(errno.ENOSPC, f"{os.strerror(errno.ENOSPC)}: {free} bytes free, a "
+                          f"checkpoint needs about {nbytes + SPACE_MARGIN}")
+
+    def commit_bytes(self, rows: Mapping[str, np.ndarray],
+                     frames: Mapping[str, np.ndarray] | None) -> int:
+        """Upper estimate of what a commit of ``rows`` and ``frames`` writes."""
+        total = self.slot_bytes + sum(np.asarray(a).nbytes for a in rows.values())
+        if frames is not None:
+            total += sum(np.asarray(a).nbytes for a in frames.values())
+        return total + CHUNK_BYTES * (len(self._series) + len(self._frames))
+
+    def append_samples(self, rows: Mapping[str, np.ndarray]) -> None:
+        """Append ``k`` rows to every time series (``rows[name]`` has shape [k, ...])."""
+        k = int(np.shape(rows["t"])[0])
+        if not k:
+            return
+        start = self.n_samples
+        for name, dataset in self._series.items():
+            dataset.resize(start + k, axis=0)
+            dataset[start:] = rows[name]
+        self.n_samples = start + k
+
+    def append_frames(self, frames: Mapping[str, np.ndarray]) -> None:
+        """Append ``j`` snapshots (``frames["t"]`` [j], the others [j, N])."""
+        j = int(np.shape(frames["t"])[0])
+        if not j:
+            return
+        start = self.n_frames
+        for name, dataset in self._frames.items():
+            dataset.resize(start + j, axis=0)
+            dataset[start:] = frames[name]
+        self.n_frames = start + j
+
+    def append_changes(self, changes: list[dict[str, Any]]) -> None:
+        """Append change records (JSON-able dicts of at most :data:`CHANGE_BYTES`)."""
+        if not changes:
+            return
+        rows = []
+        for change in changes:
+            text = json.dumps(change, sort_keys=True).encode()
+            if len(text) > CHANGE_BYTES:
+                raise ValueError(f"a change record is longer than {CHANGE_BYTES} bytes: "
+                                 f"{text[:80]!r}...")
+            rows.append(text)
+        start = self.n_changes
+        self._changes.resize((start + len(rows),))
+        self._changes[start:] = np.array(rows, dtype=f"S{CHANGE_BYTES}")
+        self.n_changes = start + len(rows)
+
+    def _write_slot(self, slot: int, arrays: Mapping[str, np.ndarray]) -> None:
+        for name, dataset in self._slots[slot].items():
+            dataset[...] = arrays[name]
+
+    def _write_commit(self, slot: int, next_sample: int, next_snapshot: int,
+                      arrays: Mapping[str, np.ndarray], complete: int,
+                      final_collisions: int) -> None:
+        fields = np.zeros(len(COMMIT_FIELDS), dtype=np.int64)
+        fields[_C["generation"]] = self.generation
+        fields[_C["slot"]] = slot
+        fields[_C["n_samples"]] = self.n_samples
+        fields[_C["n_frames"]] = self.n_frames
+        fields[_C["next_sample"]] = next_sample
+        fields[_C["next_snapshot"]] = next_snapshot
+        fields[_C["complete"]] = complete
+        fields[_C["slot_crc"]] = _crc(arrays)
+        fields[_C["final_collisions"]] = final_collisions
+        fields[_C["n_changes"]] = self.n_changes
+        fields[_C["commit_crc"]] = _commit_crc(fields)
+        self._commit[...] = fields
+
+    def checkpoint(self, state: Mapping[str, np.ndarray], positions: Mapping[str, np.ndarray],
+                   *, next_sample: int, next_snapshot: int, complete: bool = False,
+                   final_collisions: int = 0) -> None:
+        """Commit a checkpoint: the engine ``state`` (``Simulation.state_dict()``) and
+        the discs' ``positions`` (``x, y, vx, vy`` now) go to the free slot; then
+        the commit record names it, with the rows appended so far."""
+        slot = 1 - self.slot
+        arrays = dict(state)
+        for name in SLOT_FINAL:
+            arrays[f"final_{name}"] = positions[name]
+        arrays = {name: np.asarray(arrays[name]) for name in self._slots[slot]}
+        self._write_slot(slot, arrays)
+        self._f.flush()
+        self.generation += 1
+        self._write_commit(slot, next_sample, next_snapshot, arrays, int(complete),
+                           final_collisions)
+        self._f.flush()
+        self.slot = slot
+
+    def finish(self, state: Mapping[str, np.ndarray], final: Mapping[str, Any], *,
+               next_sample: int, next_snapshot: int, stopped_by: str,
+               final_collisions: int) -> None:
+        """The last checkpoint (marked complete), the ``final`` group, then close
+        the file and set the root attributes ``complete``, ``stopped_by`` and
+        ``final_collisions`` (created with their size at the start, so this
+        rewrites them in place)."""
+        for name in SLOT_FINAL:
+            self._final[name][...] = final[name]
+        self.checkpoint(state, final, next_sample=next_sample, next_snapshot=next_snapshot,
+                        complete=True, final_collisions=final_collisions)
+        self.close()
+        with h5py.File(self.path, "r+") as f:
+            f["final"].attrs["t"] = np.float64(final["t"])
+            f.attrs["complete"] = np.bool_(True)
+            f.attrs["stopped_by"] = np.bytes_(stopped_by.ljust(16)[:16])
+            f.attrs["final_collisions"] = np.int64(final_collisions)
+
+    def close(self) -> None:
+        """Close the file (it stays marked as being written if the run is not
+        finished; see the module docstring)."""
+        if self._f.id.valid:
+            self._f.close()
