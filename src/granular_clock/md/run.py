@@ -383,6 +383,9 @@ class Run:
         self._unwritten_changes: list[dict[str, Any]] = []
         self._writer = None
         self._stop = False
+        #: Wall seconds a call into the compiled loop aims at (the live view asks
+        #: for shorter calls, to draw 25 frames a second).
+        self.call_seconds = CALL_SECONDS
 
     # -- composing ---------------------------------------------------------------------
     def add(self, operation: Any) -> Any:
@@ -446,6 +449,12 @@ class Run:
             if saved.checkpoint is None or saved.checkpoint_meta is None:
                 raise FileFormatError(f"{str(self.source)!r} holds no checkpoint to resume from")
             _check_resumable(saved.config, config, self.source)
+            if saved.attrs.get("changes"):
+                raise UserInputError(
+                    f"cannot resume {str(self.source)!r}: its simulation was changed while "
+                    "it ran (the history lists the changes), so its configuration no longer "
+                    "describes it; start a new run from its final state with --initial-state"
+                )
             sim = Simulation(config, state=saved.checkpoint)
             _check_extends(config, sim, self.source)
             meta = saved.checkpoint_meta
@@ -637,7 +646,7 @@ class Run:
                 if status != STOPPED_BY_TIME and status != STOPPED_BY_COLLISIONS:
                     # the whole budget was used: aim the next call at CALL_SECONDS
                     rate = events / max(now - call_started, 1e-6)
-                    events = int(min(max(rate * CALL_SECONDS, MIN_CALL_EVENTS),
+                    events = int(min(max(rate * self.call_seconds, MIN_CALL_EVENTS),
                                      MAX_CALL_EVENTS))
                 if self._writer is None and (
                         self.sampler.pending >= max_samples

@@ -1,0 +1,238 @@
+"""``granular-clock live`` and ``granular-clock view``: watch a run in the browser.
+
+``live [the simulate flags or --config]`` starts the engine in a worker process
+(:mod:`granular_clock.live.worker`) and serves the page on ``127.0.0.1`` (the
+port given with ``--port``, or one the system chooses; the address is printed).
+``view RUN.h5`` replays a finished or running file in the same page, with a time
+slider over its snapshots and its time series.  Ctrl-C (or SIGTERM) stops the
+server; in ``live`` the run is ended first, so its file is complete.
+"""
+
+from __future__ import annotations
+
+import argparse
+import multiprocessing as mp
+import queue
+import signal
+import sys
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from granular_clock.errors import UserInputError
+
+#: Seconds the server waits for the worker to answer a control.
+REPLY_SECONDS = 10.0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    from granular_clock.md.commands import add_config_arguments
+
+    p = subparsers.add_parser(
+        "live", help="run the simulation and watch it in the browser",
+        description="Run the simulation in a worker process and serve a live view "
+        "(discs, occupancy, temperatures, controls) on 127.0.0.1.")
+    add_config_arguments(p)
+    p.add_argument("--out", metavar="FILE", default="live.h5",
+                   help="run file of the live run (live.h5; a reset starts live-1.h5, ...)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    _server_arguments(p)
+    p.set_defaults(handler=live_command)
+
+    v = subparsers.add_parser(
+        "view", help="replay a run file in the browser",
+        description="Serve a run file's snapshots and time series in the live view's "
+        "page, with a time slider (the run may still be going).")
+    v.add_argument("run", metavar="RUN.h5")
+    _server_arguments(v)
+    v.set_defaults(handler=view_command)
+
+
+def _server_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--port", type=int, default=0,
+                   help="port on 127.0.0.1 (default 0: one the system chooses)")
+    p.add_argument("--host", default="127.0.0.1",
+                   help="interface to serve on (default 127.0.0.1: this machine only)")
+    p.add_argument("--quiet", action="store_true", help="print only the address")
+
+
+def _info(config: Any, mode: str, **more: Any) -> dict[str, Any]:
+    from granular_clock.md.simulation import Simulation
+
+    sim = Simulation(config)
+    return {
+        "mode": mode, "W": config.W, "H": config.H,
+        "segments": np.clip(sim.segments, 0.0, config.H).tolist(),
+        "diameter": sim.diameter.tolist(), "species": sim.species.tolist(),
+        "species_names": [s.name for s in config.species],
+        "n_compartments": config.n_compartments, "floor": config.floor,
+        "gamma": config.gamma, "alpha": config.alpha, **more,
+    }
+
+
+class LiveBackend:
+    """The worker process and the queues to it."""
+
+    def __init__(self, config: Any, out: Path, command_line: str) -> None:
+        from granular_clock.live.worker import worker_main
+
+        ctx = mp.get_context("spawn")
+        self.commands = ctx.Queue()
+        self.replies = ctx.Queue()
+        self.frames = ctx.Queue(maxsize=2)
+        self.process = ctx.Process(
+            target=worker_main, args=(config.to_json(), str(out), self.commands,
+                                      self.replies, self.frames, command_line),
+            daemon=True)
+        self.lock = threading.Lock()
+        self.next_id = 0
+        self.process.start()
+
+    def control(self, command: dict[str, Any]) -> dict[str, Any]:
+        if not self.process.is_alive():
+            return {"ok": False, "message": "the simulation has stopped"}
+        with self.lock:
+            self.next_id += 1
+            command = {**command, "id": self.next_id}
+            self.commands.put(command)
+            deadline = time.time() + REPLY_SECONDS
+            while time.time() < deadline:
+                try:
+                    reply = self.replies.get(timeout=0.2)
+                except queue.Empty:
+                    continue
+                if reply.get("id") == command["id"]:
+                    return {"ok": bool(reply["ok"]), "message": str(reply["message"])}
+        return {"ok": False, "message": "the simulation did not answer in time"}
+
+    def pump(self, hub: Any) -> None:
+        """Forward frames from the worker to the viewers (a thread)."""
+        while self.process.is_alive() or not self.frames.empty():
+            try:
+                frame = self.frames.get(timeout=0.2)
+            except queue.Empty:
+                continue
+            except (EOFError, OSError):
+                break
+            hub.publish(frame)
+
+    def stop(self, timeout: float = 60.0) -> int | None:
+        if self.process.is_alive():
+            self.commands.put({"cmd": "quit", "id": -1})
+            self.process.join(timeout)
+        if self.process.is_alive():
+            self.process.terminate()
+            self.process.join(5)
+        return self.process.exitcode
+
+
+class ViewBackend:
+    """A run file's snapshots and time series, read when asked."""
+
+    def __init__(self, path: Path) -> None:
+        from granular_clock.io import read_run
+
+        self.path = path
+        self.run = read_run(path, load_snapshots=False)
+
+    def control(self, command: dict[str, Any]) -> dict[str, Any]:
+        return {"ok": False, "message": "this is a replay of a file: no controls"}
+
+    def frame(self, index: int) -> dict[str, Any]:
+        from granular_clock.live.server import encode_positions
+
+        snaps = self.run.snapshots
+        if snaps is None:
+            final = self.run.final
+            return {"t": float(final["t"]), "x": encode_positions(final["x"]),
+                    "y": encode_positions(final["y"]), "index": 0, "final": True}
+        n = len(snaps["t"])
+        if not 0 <= index < n:
+            raise IndexError(f"snapshot {index} out of range 0..{n - 1}")
+        return {"t": float(snaps["t"][index]), "index": index,
+                "x": encode_positions(snaps["x"][index]),
+                "y": encode_positions(snaps["y"][index])}
+
+    def series(self) -> dict[str, Any]:
+        ts = self.run.timeseries
+        return {"t": np.asarray(ts["t"]).tolist(),
+                "occupancy": np.asarray(ts["occupancy"] if "occupancy" in ts
+                                        else ts["n_left"][..., None]).tolist(),
+                "temperature": np.asarray(ts["temperature"]).tolist()}
+
+
+def _serve(server: Any, args: argparse.Namespace, what: str, stop: Any) -> int:
+    from granular_clock.live.server import serve_in_thread
+
+    thread = serve_in_thread(server)
+    print(f"granular-clock {what}: {server.url} (Ctrl-C to stop)", flush=True)
+
+    def on_term(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt
+
+    old = signal.signal(signal.SIGTERM, on_term)
+    try:
+        while thread.is_alive():
+            thread.join(0.5)
+            if stop is not None and stop():
+                break
+    except KeyboardInterrupt:
+        pass
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    return 0
+
+
+def live_command(args: argparse.Namespace) -> int:
+    from granular_clock.io.preflight import check_output
+    from granular_clock.live.server import LiveServer
+    from granular_clock.md.commands import config_from_args
+
+    config = config_from_args(args)
+    if args.duration is None and args.collisions is None:
+        config = config.replace(duration=1e15, collisions=None)  # until stopped
+    out = check_output(args.out, overwrite=args.overwrite,
+                       exists_hint="replace it with --overwrite or choose another --out")
+    info = _info(config, "live")
+    try:
+        server = LiveServer(args.port, None, info, host=args.host)
+    except OSError as exc:
+        raise UserInputError(f"--port {args.port}: cannot serve there ({exc.strerror})") from exc
+    backend = LiveBackend(config, out, getattr(args, "command_line", "granular-clock live"))
+    server.backend = backend
+    pump = threading.Thread(target=backend.pump, args=(server.hub,), daemon=True)
+    pump.start()
+    try:
+        _serve(server, args, "live", stop=lambda: not backend.process.is_alive())
+    finally:
+        code = backend.stop()
+        server.hub.close()
+        server.shutdown()
+        server.server_close()
+    if not args.quiet:
+        print(f"granular-clock live: the run is in {out}", file=sys.stderr)
+    return 0 if code in (0, None) else 1
+
+
+def view_command(args: argparse.Namespace) -> int:
+    from granular_clock.live.server import LiveServer
+
+    path = Path(args.run)
+    backend = ViewBackend(path)
+    snaps = backend.run.snapshots
+    info = _info(backend.run.config, "view", frames=0 if snaps is None else len(snaps["t"]),
+                 path=str(path))
+    try:
+        server = LiveServer(args.port, backend, info, host=args.host)
+    except OSError as exc:
+        raise UserInputError(f"--port {args.port}: cannot serve there ({exc.strerror})") from exc
+    try:
+        _serve(server, args, "view", stop=None)
+    finally:
+        server.hub.close()
+        server.shutdown()
+        server.server_close()
+    return 0
