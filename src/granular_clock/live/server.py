@@ -207,7 +207,7 @@ class _Handler(BaseHTTPRequestHandler):
         try:
             while True:
                 with hub.cond:
-                    hub.cond.wait_for(lambda: hub.closed or hub.seq != seen, timeout=1.0)
+                    hub.cond.wait_for(lambda s=seen: hub.closed or hub.seq != s, timeout=1.0)
                     if hub.closed:
                         return
                     frame, new = hub.frame, hub.seq
