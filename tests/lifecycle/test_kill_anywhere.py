@@ -32,7 +32,9 @@ from granular_clock.io import read_run
 FLAGS = ["--n-small", "120", "--n-big", "24", "--size-ratio", "4", "--W", "60", "--H", "50",
          "--gamma", "0.5", "--seed", "5", "--sample-interval", "0.5",
          "--snapshot-interval", "0.5", "--quiet"]
-END = 1000.0
+#: The victims never end by themselves; the finished run goes this far past the
+#: last kill's checkpoint.
+BEYOND = 40.0
 
 # The child: the CLI, with the writer patched to SIGKILL itself at one chosen
 # point (``where``) on its ``n``-th passage there.
@@ -76,7 +78,7 @@ CHILD = textwrap.dedent("""
 
 
 def _victim(path: Path, where: str, n: int, resume: bool) -> subprocess.Popen:
-    args = ["simulate", *FLAGS, "--duration", str(END), "--checkpoint-interval", "1e-6"]
+    args = ["simulate", *FLAGS, "--duration", "1e9", "--checkpoint-interval", "0.02"]
     args += ["--resume", str(path)] if resume else ["--out", str(path)]
     return subprocess.Popen([sys.executable, "-c", CHILD, where, str(n), *args],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -121,7 +123,7 @@ def test_kill_at_any_moment_then_resume_gives_the_uninterrupted_run(tmp_path):
         before = path.read_bytes() if where == "rebuild" else None
         proc = _victim(path, where, n, resume=True)
         if where == "random":
-            time.sleep(0.4 + rng.uniform(0.0, 1.6))  # start-up, rebuild or the loop
+            time.sleep(rng.uniform(0.2, 2.5))  # start-up, rebuild or the loop
             proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=300)
         assert proc.returncode == -signal.SIGKILL, (where, proc.stderr.read())
@@ -131,9 +133,10 @@ def test_kill_at_any_moment_then_resume_gives_the_uninterrupted_run(tmp_path):
         assert times[-1] >= times[-2], (where, times)
     assert times[-1] > times[0]
     # no temporary file is mistaken for the run; finish the run
-    assert main(["simulate", "--resume", str(path), "--quiet"]) == 0
+    end = str(0.5 * int(times[-1] / 0.5) + BEYOND)
+    assert main(["simulate", "--resume", str(path), "--duration", end, "--quiet"]) == 0
     reference = tmp_path / "reference.h5"
-    assert main(["simulate", *FLAGS, "--duration", str(END), "--out", str(reference)]) == 0
+    assert main(["simulate", *FLAGS, "--duration", end, "--out", str(reference)]) == 0
     a, b = read_run(path, load_checkpoint=True), read_run(reference, load_checkpoint=True)
     assert a.complete and b.complete
     for key, value in b.timeseries.items():
