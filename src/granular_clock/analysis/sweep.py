@@ -152,8 +152,29 @@ class SweepResult:
             "base": self.base.to_dict(),
         }
 
+    @property
+    def summary(self) -> list[dict[str, Any]]:
+        """One row per value over its replicas: means, standard errors (``*_se``)
+        and counts (``*_n``); see :func:`granular_clock.analysis.replicas.summarize`."""
+        from granular_clock.analysis.replicas import summarize
+
+        return summarize(self.rows, self.parameter) if self.rows else []
+
+    def onset(self) -> dict[str, Any]:
+        """The onset of the oscillation (``gamma*`` for a sweep of ``gamma``) per
+        species, with a 95 % interval from the replicas
+        (:func:`granular_clock.analysis.replicas.oscillation_onset`)."""
+        from granular_clock.analysis.replicas import oscillation_onset
+
+        return {name: oscillation_onset(self.rows, self.parameter, name)
+                for name in self.species_names} if self.rows else {}
+
     def to_dict(self) -> dict[str, Any]:
-        return {**self.manifest(), "rows": list(self.rows)}
+        out = {**self.manifest(), "rows": list(self.rows)}
+        if self.rows and len(self.summary) < len(self.rows):  # replicas
+            out["summary"] = [{k: _finite(v) for k, v in row.items()} for row in self.summary]
+            out["onset"] = self.onset()
+        return out
 
     def to_json(self) -> str:
         """Manifest and rows as one JSON object (NaN written as ``null``)."""

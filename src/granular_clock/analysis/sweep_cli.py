@@ -46,6 +46,9 @@ def register(subparsers: Any) -> None:
     group.add_argument("--range", nargs=3, metavar=("START", "STOP", "NUM"),
                        help="NUM evenly spaced values from START to STOP (inclusive)")
     p.add_argument("--out", required=True, metavar="DIR", help="sweep folder")
+    p.add_argument("--seeds", type=int, default=1, metavar="K",
+                   help="independent replicas per value (seeds seed, seed + 1, ... in point "
+                   "order); K > 1 adds standard errors, error bars and the onset's interval")
     from granular_clock.md.commands import add_config_arguments
 
     add_config_arguments(p, per_run=" of each run")
@@ -124,6 +127,37 @@ def format_table(result) -> str:
     return "\n".join(lines)
 
 
+def format_summary(result) -> str:
+    """Means +- standard errors over the replicas, and the onset of the oscillation."""
+    rows = result.summary
+    names = result.species_names
+    columns = ["period"] + [f"oscillation_{n}" for n in names] + [f"asymmetry_{n}"
+                                                                  for n in names]
+    head = [result.parameter, "n", "regime (agree)"] + columns
+    cells = []
+    for row in rows:
+        cell = [_format(row[result.parameter]), str(row["replicas"]),
+                f"{row['regime']} ({row['regime_agreement']:.0%})"]
+        for c in columns:
+            mean, se = row.get(c), row.get(f"{c}_se")
+            cell.append("-" if mean is None else _format(mean) + (
+                "" if se is None else " +- " + _format(se)))
+        cells.append(cell)
+    widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(head)]
+    lines = ["means over replicas +- standard errors:",
+             "  ".join(h.rjust(w) for h, w in zip(head, widths, strict=True))]
+    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
+    for name, onset in result.onset().items():
+        if onset["estimate"] is None:
+            lines.append(f"onset of the oscillation ({name}): not estimated: {onset['reason']}")
+        else:
+            ci = onset["ci95"]
+            lines.append(f"onset of the oscillation ({name}): {result.parameter}* = "
+                         f"{onset['estimate']:.4g}" + (f", 95 % interval [{ci[0]:.4g}, "
+                                                     f"{ci[1]:.4g}]" if ci else ""))
+    return "\n".join(lines)
+
+
 def sweep_command(args: argparse.Namespace) -> int:
     from granular_clock.analysis.sweep import run_sweep, sweepable_parameters
     from granular_clock.md.commands import config_from_args
@@ -134,8 +168,10 @@ def sweep_command(args: argparse.Namespace) -> int:
         )
     if args.workers is not None and args.workers < 1:
         raise UserInputError(f"--workers must be a positive integer, got {args.workers}")
+    if args.seeds < 1:
+        raise UserInputError(f"--seeds must be a positive integer, got {args.seeds}")
     base = config_from_args(args)
-    values = parse_values(args, base)
+    values = [v for v in parse_values(args, base) for _ in range(args.seeds)]
     out = Path(args.out)
     if out.exists() and not out.is_dir():
         raise UserInputError(f"--out {str(out)!r} exists and is not a folder")
@@ -152,6 +188,11 @@ def sweep_command(args: argparse.Namespace) -> int:
               "same command to resume", file=sys.stderr)
         return 128 + int(exc.signum)
     result.to_csv(out / "sweep.csv")
+    replicas = args.seeds > 1
+    if replicas:
+        import pandas as pd
+
+        pd.DataFrame(result.summary).to_csv(out / "sweep_summary.csv", index=False)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -164,5 +205,8 @@ def sweep_command(args: argparse.Namespace) -> int:
         print(json.dumps(result.to_dict(), allow_nan=False))
     elif not args.quiet:
         print(format_table(result))
-        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {out / 'bifurcation.png'}")
+        if replicas:
+            print(format_summary(result))
+        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {out / 'bifurcation.png'}"
+              + (f", {out / 'sweep_summary.csv'}" if replicas else ""))
     return 0

@@ -143,6 +143,16 @@ def plot_bifurcation(
             means = [np.nanmean(y[x == v]) if np.isfinite(y[x == v]).any() else np.nan
                      for v in xs]
             ax.plot(xs, means, ls=ls, color=color, lw=1.0, zorder=2)
+            # standard errors of the means where a value has replicas
+            errors = []
+            for v in xs:
+                finite = y[(x == v) & np.isfinite(y)]
+                errors.append(np.std(finite, ddof=1) / np.sqrt(finite.size)
+                              if finite.size >= 2 else np.nan)
+            errors = np.asarray(errors)
+            if np.isfinite(errors).any():
+                ax.errorbar(xs, means, yerr=np.where(np.isfinite(errors), errors, 0.0),
+                            fmt="none", ecolor=color, elinewidth=1.0, capsize=3, zorder=2)
     ax.set_xlabel(parameter if parameter != "gamma" else r"energy input $\gamma$")
     ax.set_ylabel("amplitude")
     ax.set_ylim(bottom=0)

@@ -1,0 +1,142 @@
+"""Error bars from independent replicas: ``sweep --seeds K``, and the onset of
+the oscillation.
+
+A sweep with ``K`` seeds runs ``K`` independent simulations (same parameters,
+seeds ``seed, seed + 1, ...`` in point order) at every value.  :func:`summarize`
+turns their rows into one row per value: the mean of every numeric column over
+the replicas where it is defined, its standard error ``s / sqrt(n)`` (``s`` the
+sample standard deviation, ``ddof = 1``; ``None`` below two replicas), the number
+``n`` of replicas that gave it, and the majority regime with the share of
+replicas that agree.
+
+:func:`oscillation_onset` estimates where the oscillation is born, ``gamma*``,
+from the squared oscillation amplitude.  Near a supercritical Hopf point the
+amplitude of the cycle grows as the square root of the distance from it, so
+``A_osc^2`` falls linearly to zero at the onset: a straight line is fitted to
+``A_osc^2`` against the parameter over the periodic points nearest the
+homogeneous side, and its root is the estimate.  Its confidence interval comes
+from a bootstrap over replicas (each point's replicas resampled with
+replacement, the line refitted, the 2.5 and 97.5 percentiles of the roots).
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+#: Columns that are labels, not measurements (never averaged).
+LABELS = ("seed", "file", "status", "regime", "reason")
+
+
+def _number(value: Any) -> float | None:
+    if isinstance(value, bool) or value is None:
+        return None
+    if isinstance(value, int | float) and math.isfinite(value):
+        return float(value)
+    return None
+
+
+def summarize(rows: Sequence[Mapping[str, Any]], parameter: str) -> list[dict[str, Any]]:
+    """One row per parameter value (in order of first appearance): ``<parameter>``,
+    ``replicas``, ``regime`` (majority), ``regime_agreement`` (its share), and for
+    every numeric column ``c``: ``c`` (mean), ``c_se`` (standard error) and
+    ``c_n`` (replicas with a finite value)."""
+    groups: dict[Any, list[Mapping[str, Any]]] = {}
+    for row in rows:
+        groups.setdefault(row[parameter], []).append(row)
+    out = []
+    for value, members in groups.items():
+        regimes = Counter(str(r.get("regime")) for r in members)
+        regime, count = regimes.most_common(1)[0]
+        summary: dict[str, Any] = {parameter: value, "replicas": len(members),
+                                   "regime": regime,
+                                   "regime_agreement": count / len(members)}
+        columns = [c for c in members[0] if c not in LABELS and c != parameter]
+        for column in columns:
+            numbers = [v for v in (_number(r.get(column)) for r in members) if v is not None]
+            n = len(numbers)
+            summary[column] = float(np.mean(numbers)) if n else None
+            summary[f"{column}_se"] = (float(np.std(numbers, ddof=1) / math.sqrt(n))
+                                       if n >= 2 else None)
+            summary[f"{column}_n"] = n
+        out.append(summary)
+    return out
+
+
+def oscillation_onset(rows: Sequence[Mapping[str, Any]], parameter: str, species: str, *,
+                      points: int = 3, resamples: int = 2000,
+                      seed: int = 0) -> dict[str, Any]:
+    """``gamma*`` from the squared oscillation amplitude (see the module docstring).
+
+    Parameters
+    ----------
+    rows : sequence of mapping
+        Sweep rows (replicas included), with ``regime`` and
+        ``oscillation_<species>``.
+    parameter : str
+        The swept column.
+    species : str
+    points : int
+        Periodic values nearest the onset used in the fit (at least 2).
+    resamples : int
+        Bootstrap resamples for the confidence interval.
+
+    Returns
+    -------
+    dict
+        ``estimate``, ``ci95`` (``[low, high]``, ``None`` without replicas),
+        ``values`` (the parameter values fitted), ``method``; or ``estimate``
+        ``None`` and ``reason`` when the sweep cannot tell (fewer than two
+        periodic values, no periodic-homogeneous boundary, a line that does not
+        fall towards it).
+    """
+    column = f"oscillation_{species}"
+    summary = summarize(rows, parameter)
+    periodic = sorted(float(s[parameter]) for s in summary if s["regime"] == "periodic")
+    homogeneous = sorted(float(s[parameter]) for s in summary if s["regime"] == "homogeneous")
+    method = (f"linear fit of {column}^2 against {parameter} over the {points} periodic values "
+              "nearest the homogeneous side; bootstrap over replicas")
+    if len(periodic) < 2:
+        return {"estimate": None, "ci95": None, "method": method,
+                "reason": f"{len(periodic)} periodic value(s): a line needs two"}
+    if not homogeneous:
+        return {"estimate": None, "ci95": None, "method": method,
+                "reason": "no homogeneous value: the onset is outside the sweep"}
+    side = 1.0 if np.median(homogeneous) > np.median(periodic) else -1.0
+    chosen = sorted(periodic, key=lambda v: -side * v)[:max(points, 2)]
+    samples = {v: [x * x for x in (_number(r.get(column)) for r in rows
+                                   if float(r[parameter]) == v) if x is not None]
+               for v in chosen}
+    samples = {v: s for v, s in samples.items() if s}
+    if len(samples) < 2:
+        return {"estimate": None, "ci95": None, "method": method,
+                "reason": f"{column} is missing at the periodic values"}
+
+    def root(means: Mapping[float, float]) -> float | None:
+        x = np.array(list(means))
+        y = np.array([means[v] for v in means])
+        slope, intercept = np.polyfit(x, y, 1)
+        if slope * side >= 0:  # the square must fall towards the homogeneous side
+            return None
+        return float(-intercept / slope)
+
+    estimate = root({v: float(np.mean(s)) for v, s in samples.items()})
+    if estimate is None:
+        return {"estimate": None, "ci95": None, "method": method, "values": sorted(samples),
+                "reason": f"{column}^2 does not fall towards the homogeneous side"}
+    ci = None
+    if any(len(s) >= 2 for s in samples.values()):
+        rng = np.random.default_rng(seed)
+        roots = []
+        for _ in range(resamples):
+            means = {v: float(np.mean(rng.choice(s, size=len(s)))) for v, s in samples.items()}
+            r = root(means)
+            if r is not None:
+                roots.append(r)
+        if len(roots) >= 0.9 * resamples:
+            ci = [float(np.percentile(roots, 2.5)), float(np.percentile(roots, 97.5))]
+    return {"estimate": estimate, "ci95": ci, "values": sorted(samples), "method": method}

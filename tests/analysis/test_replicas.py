@@ -1,0 +1,91 @@
+"""Issue 17, item 4: replicas give standard errors, error bars and the onset of the
+oscillation with a confidence interval."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from granular_clock.analysis.replicas import oscillation_onset, summarize
+
+
+def _rows(values, amplitude, replicas, noise, seed=0, onset=0.8):
+    """Sweep rows of a supercritical onset: A^2 = 2 (onset - gamma), periodic below
+    the onset, homogeneous above, with Gaussian noise on A."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for g in values:
+        for r in range(replicas):
+            a2 = amplitude * max(onset - g, 0.0)
+            a = math.sqrt(a2) + noise * rng.standard_normal()
+            rows.append({"gamma": g, "seed": r, "file": "x", "status": "run",
+                         "regime": "periodic" if g < onset else "homogeneous",
+                         "oscillation_small": abs(a), "period": 100.0 + r, "reason": None})
+    return rows
+
+
+def test_summary_means_standard_errors_and_majority_regime():
+    rows = _rows([0.5, 0.6, 0.9], 2.0, 4, 0.01)
+    rows[0]["regime"] = "intermittent"  # one replica of four disagrees
+    rows[1]["period"] = None            # one replica without a period
+    out = summarize(rows, "gamma")
+    assert [r["gamma"] for r in out] == [0.5, 0.6, 0.9]
+    first = out[0]
+    assert first["replicas"] == 4 and first["regime"] == "periodic"
+    assert first["regime_agreement"] == 0.75
+    periods = [100.0, 102.0, 103.0]  # replica 1 has no period
+    assert first["period_n"] == 3
+    assert first["period"] == pytest.approx(np.mean(periods))
+    assert first["period_se"] == pytest.approx(np.std(periods, ddof=1) / math.sqrt(3))
+    amps = [r["oscillation_small"] for r in rows if r["gamma"] == 0.6]
+    assert out[1]["oscillation_small_se"] == pytest.approx(np.std(amps, ddof=1) / 2.0)
+    single = summarize(rows[:1], "gamma")[0]
+    assert single["period_se"] is None and single["replicas"] == 1
+
+
+def test_onset_recovers_a_known_hopf_point_within_its_interval():
+    """A^2 = 2 (0.8 - gamma) with noise 0.01 on A: the root of the fitted line is
+    0.8 to within the bootstrap interval, which is narrow (noise on A^2 about
+    2 A 0.01 = 0.02, over a slope of 2: a few 1e-3 in gamma)."""
+    rows = _rows([0.5, 0.6, 0.7, 0.9, 1.0], 2.0, 5, 0.01, seed=3)
+    onset = oscillation_onset(rows, "gamma", "small")
+    low, high = onset["ci95"]
+    assert low < 0.8 < high
+    assert high - low < 0.05
+    assert onset["estimate"] == pytest.approx(0.8, abs=0.02)
+    assert onset["values"] == [0.5, 0.6, 0.7]
+    # a mutated law (A, not A^2, linear in gamma) gives another, wrong root: the
+    # estimator uses the square
+    wrong = _rows([0.5, 0.6, 0.7, 0.9, 1.0], 2.0, 5, 0.0)
+    for r in wrong:
+        if r["regime"] == "periodic":
+            r["oscillation_small"] = math.sqrt(2.0 * (0.8 - r["gamma"]) ** 2 + 0.3)
+    assert abs(oscillation_onset(wrong, "gamma", "small")["estimate"] - 0.8) > 0.05
+
+
+def test_onset_says_why_it_cannot_tell():
+    rows = _rows([0.5, 0.9], 2.0, 3, 0.01)
+    assert "a line needs two" in oscillation_onset(rows, "gamma", "small")["reason"]
+    rows = _rows([0.5, 0.6, 0.7], 2.0, 3, 0.01)
+    assert "outside the sweep" in oscillation_onset(rows, "gamma", "small")["reason"]
+
+
+def test_sweep_seeds_runs_replicas_and_draws_error_bars(tmp_path, capsys):
+    from granular_clock.cli import main
+
+    out = tmp_path / "sweep"
+    status = main(["sweep", "--values", "0.5,0.8", "--seeds", "2", "--duration", "300",
+                   "--n-small", "60", "--n-big", "12", "--size-ratio", "4", "--W", "40",
+                   "--H", "40", "--sample-interval", "1", "--workers", "2", "--out", str(out),
+                   "--json", "--quiet"])
+    assert status == 0, capsys.readouterr().err
+    data = json.loads(capsys.readouterr().out)
+    assert [r["gamma"] for r in data["rows"]] == [0.5, 0.5, 0.8, 0.8]
+    assert len({r["seed"] for r in data["rows"]}) == 4
+    assert [s["replicas"] for s in data["summary"]] == [2, 2]
+    assert "mean_small_se" in data["summary"][0] and "onset" in data
+    assert (out / "sweep_summary.csv").exists() and (out / "bifurcation.png").exists()
+    status = main(["sweep", "--values", "0.5", "--seeds", "0", "--out", str(out), "--quiet"])
+    assert status == 2
+    assert "--seeds must be a positive integer" in capsys.readouterr().err
