@@ -1,6 +1,7 @@
 # Two commands do everything on a fresh machine with Python 3.11 and make:
 #   make run   -- create .venv/, install, run the main job on built-in defaults
-#   make test  -- the same set-up, then lint and the whole test suite
+#   make test  -- the same set-up, then lint and the whole test suite (on both cores of
+#                 the 2-core target machine: pytest-xdist, one test file per worker)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
@@ -26,7 +27,7 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks mutation
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -rs -n 2 --dist loadfile
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks mutation

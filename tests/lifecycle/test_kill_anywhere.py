@@ -106,6 +106,9 @@ def _wait_for_file(path: Path, proc: subprocess.Popen, timeout: float = 120.0) -
 def test_kill_at_any_moment_then_resume_gives_the_uninterrupted_run(tmp_path):
     path = tmp_path / "victim.h5"
     rng = np.random.default_rng(11)
+    # compile the kernels here first (into the numba cache the victims read), so that
+    # no victim spends its life compiling on a cold cache
+    assert main(["simulate", *FLAGS, "--duration", "2", "--out", str(tmp_path / "warm.h5")]) == 0
     # first run: killed half-way through appending its 3rd batch of snapshots
     proc = _victim(path, "frames", 3, resume=False)
     proc.wait(timeout=300)
