@@ -80,6 +80,9 @@ class Observable:
     dtype: Any = np.float64
     units: str = "1"
     description: str = ""
+    #: Whether ``fn`` returns a new object at every call (the built-in observables
+    #: do): then the sampler keeps it as it is instead of copying it.
+    fresh: bool = False
 
     def __post_init__(self) -> None:
         from granular_clock.errors import UserInputError
@@ -108,7 +111,7 @@ def builtin_observables(n_compartments: int) -> list[Observable]:
 
     def o(name: str, fn, dims: tuple[str, ...]) -> Observable:
         return Observable(name, fn, dims, dtype=L[name][1], units=L[name][2],
-                          description=L[name][3])
+                          description=L[name][3], fresh=True)
 
     out = [
         o("t", lambda sim, observed: sim.time, ()),
@@ -180,8 +183,10 @@ class Sampler(Operation):
     def act(self, run: Run) -> None:
         sim = run.sim
         observed = sim.observe()
+        rows = self.rows
         for o in self.observables:
-            self.rows[o.name].append(np.array(o.fn(sim, observed), dtype=o.dtype))
+            value = o.fn(sim, observed)
+            rows[o.name].append(value if o.fresh else np.array(value, dtype=o.dtype))
         self.taken += 1
 
     @property

@@ -609,7 +609,7 @@ class Run:
             ) from exc
 
     def _loop(self) -> RunResult:
-        from granular_clock.md.triggers import NEVER_COLLISIONS
+        from granular_clock.md.triggers import NEVER_COLLISIONS, Trigger
 
         config, sim = self.config, self.sim
         t_end = math.inf if config.duration is None else config.duration
@@ -619,6 +619,11 @@ class Run:
         operations = sorted(self.operations, key=lambda op: op.priority)
         for op in operations:
             op.trigger.reset_wall(started)
+        # the triggers that stop the engine (the others are only asked after a call)
+        time_triggers = [op.trigger for op in operations
+                         if type(op.trigger).next_time is not Trigger.next_time]
+        collision_triggers = [op.trigger for op in operations
+                              if type(op.trigger).next_collisions is not Trigger.next_collisions]
         events = FIRST_CALL_EVENTS
         max_samples, max_frames = memory_budget(config)
         stopped_by = ""
@@ -637,8 +642,16 @@ class Run:
                 if self._stop:
                     stopped_by = "request"
                     break
-                target = min([t_end] + [op.trigger.next_time() for op in operations])
-                limit = min([budget] + [op.trigger.next_collisions() for op in operations])
+                target = t_end
+                for trigger in time_triggers:
+                    next_time = trigger.next_time()
+                    if next_time < target:
+                        target = next_time
+                limit = budget
+                for trigger in collision_triggers:
+                    next_count = trigger.next_collisions()
+                    if next_count < limit:
+                        limit = next_count
                 call_started = _time.perf_counter()
                 status = sim.step(max(target, sim.time), max_collisions=limit,
                                   max_events=events)
