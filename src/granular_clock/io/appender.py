@@ -38,6 +38,7 @@ from __future__ import annotations
 import errno
 import json
 import os
+import time
 import zlib
 from collections.abc import Mapping
 from pathlib import Path
@@ -144,7 +145,10 @@ def read_commit(f: h5py.File) -> dict[str, int] | None:
     has none).  Raises ``ValueError`` if the record is damaged."""
     if "checkpoint/commit" not in f:
         return None
-    fields = np.asarray(f["checkpoint/commit"][()], dtype=np.int64)
+    record = f["checkpoint/commit"]
+    if f.swmr_mode:  # a file being written: see the writer's latest commit
+        record.refresh()
+    fields = np.asarray(record[()], dtype=np.int64)
     if fields.shape != (len(COMMIT_FIELDS),) or _commit_crc(fields) != int(
             fields[_C["commit_crc"]]):
         raise ValueError("its checkpoint commit record is damaged (checksum mismatch)")
@@ -158,15 +162,58 @@ def read_changes(f: h5py.File, commit: Mapping[str, int]) -> list[dict[str, Any]
     return [json.loads(bytes(row).rstrip(b"\0")) for row in f["changes"][: commit["n_changes"]]]
 
 
+#: Attempts of a reader of a file being written at a consistent read (a chunk the
+#: writer rewrites while it is read fails its checksum; a slot rewritten while
+#: it is read fails its CRC): each failure is read again, with a short pause.
+LIVE_READ_ATTEMPTS = 50
+
+
+def read_live(dataset: h5py.Dataset, rows: int | None) -> np.ndarray:
+    """``dataset[:rows]`` of a file being written: refreshed to the writer's latest
+    extent first, read again when a chunk was caught half-rewritten (committed
+    rows never change; only the last chunk of a growing dataset is rewritten,
+    with the same committed values)."""
+    for attempt in range(LIVE_READ_ATTEMPTS):
+        try:
+            dataset.refresh()
+            return dataset[()] if rows is None or dataset.ndim == 0 else dataset[:rows]
+        except OSError:
+            if attempt == LIVE_READ_ATTEMPTS - 1:
+                raise
+            time.sleep(0.002 * (attempt + 1))
+    raise AssertionError("unreachable")
+
+
 def read_slot(f: h5py.File, commit: Mapping[str, int]) -> dict[str, np.ndarray]:
     """The arrays of the committed checkpoint slot, checked against its CRC-32."""
     if commit["slot"] < 0:
         raise ValueError("it holds no checkpoint yet (killed before its first one)")
     group = f[f"checkpoint/slot{commit['slot']}"]
-    arrays = {key: group[key][()] for key in group}
+    arrays = {key: (read_live(group[key], None) if f.swmr_mode else group[key][()])
+              for key in group}
     if _crc(arrays) != commit["slot_crc"]:
         raise ValueError("its checkpoint is damaged (checksum mismatch)")
     return arrays
+
+
+def read_commit_and_slot(f: h5py.File, *, need_slot: bool
+                         ) -> tuple[dict[str, int] | None, dict[str, np.ndarray] | None]:
+    """The commit record and the slot it names (``None`` where there is none; the
+    slot only if ``need_slot`` or the run is not complete).  In a file being
+    written the writer may commit again while the slot is read: the pair is read
+    again until the slot's CRC matches a commit that did not move."""
+    attempts = LIVE_READ_ATTEMPTS if f.swmr_mode else 1
+    for attempt in range(attempts):
+        commit = read_commit(f)
+        if commit is None or commit["slot"] < 0 or (commit["complete"] and not need_slot):
+            return commit, None
+        try:
+            return commit, read_slot(f, commit)
+        except (ValueError, OSError):
+            if attempt == attempts - 1 or read_commit(f) == commit:
+                raise  # the commit did not move: the slot is damaged
+            time.sleep(0.002)
+    raise AssertionError("unreachable")
 
 
 class RunAppender:

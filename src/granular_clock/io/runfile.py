@@ -648,10 +648,16 @@ def _read_group(group: h5py.Group, skip: tuple[str, ...] = (),
     """Every dataset of ``group`` (but ``skip``), the first ``rows`` rows of each
     (the committed ones of an append-only file) if given."""
     out = {}
+    live = group.file.swmr_mode
     for key, item in group.items():
         if key in skip or not isinstance(item, h5py.Dataset):
             continue
-        out[key] = item[()] if rows is None or item.ndim == 0 else item[:rows]
+        if live:  # a file being written: see the rows appended since it was opened
+            from granular_clock.io.appender import read_live
+
+            out[key] = read_live(item, rows)
+        else:
+            out[key] = item[()] if rows is None or item.ndim == 0 else item[:rows]
     return out
 
 
@@ -702,10 +708,12 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
     except (KeyError, ValueError, TypeError) as exc:  # UserInputError is a ValueError
         raise FileFormatError(f"run file '{path}' has a bad 'config' attribute: {exc}") from exc
 
-    from granular_clock.io.appender import read_commit, read_slot
+    from granular_clock.io.appender import read_commit_and_slot
 
     try:
-        commit = read_commit(f)
+        # a commit and the state it names, read together first: the rows it counts
+        # never change afterwards (the file is append-only), whatever the writer does
+        commit, slot = read_commit_and_slot(f, need_slot=load_checkpoint)
     except ValueError as exc:
         raise FileFormatError(f"run file '{path}': {exc}") from exc
     rows = None if commit is None else commit["n_samples"]
@@ -745,16 +753,12 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
             attrs["changes"] = json.dumps(changes)
         complete = bool(commit["complete"])
         attrs["complete"] = complete
+        if complete and not load_checkpoint:
+            slot = None  # the final group holds the state
         attrs["final_collisions"] = commit["final_collisions"]
         stopped = str(attrs.pop("stopped_by", "")).strip()
         if complete and stopped:
             attrs["stopped_by"] = stopped
-        slot = None
-        if commit["slot"] >= 0 and (load_checkpoint or not complete):
-            try:
-                slot = read_slot(f, commit)
-            except ValueError as exc:
-                raise FileFormatError(f"run file '{path}': {exc}") from exc
         if slot is not None and not complete:  # the state at the last checkpoint
             for key in ("x", "y", "vx", "vy"):
                 final[key] = slot[f"final_{key}"]

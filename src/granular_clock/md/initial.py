@@ -139,8 +139,8 @@ def _check_packing(radius: np.ndarray, regions: list[tuple[float, float, float, 
             raise UserInputError(
                 f"{len(members)} discs cover {covered / area:.0%} of their region "
                 f"x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}]; random placement cannot "
-                f"exceed about {bound:.0%}{' for a mixture' if mixed else ''}: the discs do not fit; use a "
-                "larger box (W, H) or fewer/smaller discs"
+                f"exceed about {bound:.0%}{' for a mixture' if mixed else ''}: the discs do "
+                "not fit; use a larger box (W, H) or fewer/smaller discs"
             )
 
 
