@@ -236,3 +236,58 @@ def view_command(args: argparse.Namespace) -> int:
         server.shutdown()
         server.server_close()
     return 0
+
+
+class LiveView:
+    """The live view inside Jupyter: ``view = LiveView(config)`` starts the worker
+    and the server in the background; the notebook shows the page in an iframe
+    (``_repr_html_``); ``view.stop()`` ends the run (its file complete) and the
+    server.  The page and its controls are those of ``granular-clock live``.
+
+    Parameters
+    ----------
+    config : SimulationConfig
+        Without ``collisions`` and with the default ``duration``, the run goes on
+        until stopped.
+    out : path
+        The run file (``live.h5``; replaced).
+    port : int
+        Port on 127.0.0.1 (0: one the system chooses).
+    """
+
+    def __init__(self, config: Any, out: str | Path = "live.h5", port: int = 0,
+                 height: int = 700) -> None:
+        from granular_clock.live.server import LiveServer, serve_in_thread
+
+        if config.collisions is None:
+            config = config.replace(duration=1e15)
+        self.out = Path(out)
+        self.height = height
+        self.server = LiveServer(port, None, _info(config, "live"))
+        self.backend = LiveBackend(config, self.out, "LiveView (Python)")
+        self.server.backend = self.backend
+        threading.Thread(target=self.backend.pump, args=(self.server.hub,), daemon=True).start()
+        self._thread = serve_in_thread(self.server)
+
+    @property
+    def url(self) -> str:
+        return self.server.url
+
+    def _repr_html_(self) -> str:
+        return (f'<iframe src="{self.url}" width="100%" height="{self.height}" '
+                'style="border: 0"></iframe>')
+
+    def control(self, cmd: str, value: Any = None) -> dict[str, Any]:
+        """Send a control as the page would (``view.control("gamma", 0.4)``)."""
+        from granular_clock.live.server import check_control
+
+        message = {"cmd": cmd} if value is None else {"cmd": cmd, "value": value}
+        return self.backend.control(check_control(message))
+
+    def stop(self) -> Path:
+        """End the run and the server; returns the run file."""
+        self.backend.stop()
+        self.server.hub.close()
+        self.server.shutdown()
+        self.server.server_close()
+        return self.out
