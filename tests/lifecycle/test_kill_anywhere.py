@@ -6,8 +6,8 @@ The victims are child processes running ``simulate`` with a checkpoint after
 every call into the engine and a snapshot every 0.5 time units, so that kills
 land in every phase of the run.  Four of them kill themselves at a chosen point
 inside the writer (while a snapshot is half appended, between a checkpoint's
-state and its commit record, just after a commit record, while a resumed file
-is being rebuilt); the others are killed by this process after a delay drawn
+state and its commit record, just after a commit record reached the disk,
+while a resumed file is being rebuilt); the others are killed by this process after a delay drawn
 from a seeded generator.  Each resume continues the killed file, so the file
 goes through every kill in turn; after each, the file must read, and its
 committed time may only have grown.
@@ -66,6 +66,13 @@ CHILD = textwrap.dedent("""
             if where == "after_commit":
                 die_on(n)
         appender.RunAppender._write_commit = _write_commit
+    elif where == "after_flush":  # the k-th flush of the file: what is on disk then
+        import h5py
+        orig = h5py.File.flush
+        def flush(self, _orig=orig):
+            _orig(self)
+            die_on(n)
+        h5py.File.flush = flush
     elif where == "rebuild":
         orig = appender.RunAppender._build
         def _build(self, *args, _orig=orig):
@@ -120,8 +127,11 @@ def test_kill_at_any_moment_then_resume_gives_the_uninterrupted_run(tmp_path):
         h5py.File(path, "r")
     with h5py.File(path, "r", swmr=True) as f:
         assert f["timeseries/t"].shape[0] >= read_run(path).n_samples
-    plan = [("before_commit", 4), ("random", 0), ("after_commit", 6), ("rebuild", 1),
-            ("random", 0)]
+    # a resumed victim flushes once when its file is built, then twice a checkpoint
+    # (after the state, after the commit record): flush 8 lands between a state and
+    # its commit, flush 11 just after a commit reached the disk
+    plan = [("before_commit", 4), ("random", 0), ("after_flush", 8), ("after_commit", 6),
+            ("after_flush", 11), ("rebuild", 1), ("random", 0)]
     for where, n in plan:
         before = path.read_bytes() if where == "rebuild" else None
         proc = _victim(path, where, n, resume=True)
