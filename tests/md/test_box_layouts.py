@@ -5,7 +5,9 @@
   disc's flight, is not earlier than the engine's pending event (none missed,
   none late), at many stop points of a three-compartment box with a window on a
   vibrating floor;
-- the one-segment table reproduces the one-partition kernel exactly;
+- the one-segment table reproduces the one-partition kernel exactly, and the
+  scans limited to a base-grid column (the columns table) the scans of the whole
+  tables;
 - runs with windows and a vibrating floor resume bit for bit.
 """
 
@@ -20,6 +22,14 @@ from md_helpers import python_version
 from granular_clock.config import Partition, SimulationConfig, Species
 from granular_clock.md import layout
 from granular_clock.md.box import box_wall_event
+from granular_clock.md.geometry import (
+    COL_CORNER_END,
+    COL_CORNER_FIRST,
+    COL_HI,
+    COL_LO,
+    COL_SEG_LEFT_END,
+    COL_SEG_RIGHT,
+)
 from granular_clock.md.run import simulate
 from granular_clock.md.simulation import Simulation
 from granular_clock.md.walls import flat_wall_event
@@ -105,6 +115,56 @@ def test_one_segment_table_is_the_one_partition_kernel():
         y = rng.uniform(r, 15.0 - r)
         vx, vy = rng.normal(size=2) * 4
         assert new(x, y, vx, vy, r, 0.0, fp) == old(x, y, vx, vy, r, 20.0, 15.0, 7.0, 1.0)
+
+
+FIVE_WINDOWS = tuple(
+    p for x in (12.0, 24.0, 36.0, 48.0)
+    for p in (Partition(x, 0.0, 20.0), Partition(x, 24.0, H)))
+
+
+def test_column_scans_equal_the_scans_of_the_whole_tables():
+    """Five compartments with windows (eight segments, eight corners) and the
+    three-compartment window box: for random flights from every column of the
+    base grid, the face scan that starts at the column's entries gives the very
+    ``(tau, code)`` of the scan over the whole table; and every corner within the
+    reach ``r + |v_x| tau`` (``tau`` up to the time to leave the column, and a
+    little beyond: round-off) of a disc that passes the column's reach test is in
+    the column's corner range, while most columns' ranges hold fewer corners than
+    the table (what the table is for).  Breaking an index of the table by one
+    fails this."""
+    kernel = python_version(box_wall_event)
+    rng = np.random.default_rng(4)
+    for layout_ in (FIVE_WINDOWS, WINDOW_LAYOUT):
+        sim = Simulation(window_config(partitions=layout_))
+        fp, cols, corners = sim.fp, sim.columns, sim.corners
+        c0 = float(sim.levels["c0"])
+        nx = int(sim.levels["nx"])
+        smaller = 0
+        for cx in range(nx):
+            for _ in range(40):
+                r = rng.choice([0.5, 1.5])
+                x = min(max((cx + rng.uniform(0.0, 1.0)) * c0, r), W - r)
+                y = rng.uniform(r, H - r)
+                vx, vy = rng.normal(size=2) * 3
+                col = int(x / c0) if x < nx * c0 else nx - 1
+                assert (kernel(x, y, vx, vy, r, 0.0, fp, None, col)
+                        == kernel(x, y, vx, vy, r, 0.0, fp, None, -1))
+                # the farthest a disc reaches before leaving its column, and 1 % more
+                edge = (col + 1) * c0 if vx > 0 else col * c0
+                reach = r + 1.01 * abs(edge - x)
+                if x - reach > cols[col, COL_LO] and x + reach < cols[col, COL_HI]:
+                    near = np.flatnonzero(np.abs(x - corners[:, 0]) < reach)
+                    first, end = cols[col, COL_CORNER_FIRST], cols[col, COL_CORNER_END]
+                    assert np.all((near >= first) & (near < end)), (cx, x, near)
+                elif 0 < col < nx - 1:
+                    raise AssertionError(f"reach test failed inside column {col}")
+            smaller += cols[cx, COL_CORNER_END] - cols[cx, COL_CORNER_FIRST] < len(corners)
+        assert smaller > nx // 2
+        # the face scans' starts skip segments only behind the disc
+        xs = sim.segments[:, 0]
+        for cx in range(nx):
+            assert np.all(xs[: int(cols[cx, COL_SEG_RIGHT])] <= cx * c0 - c0 / 2)
+            assert np.all(xs[int(cols[cx, COL_SEG_LEFT_END]):] > (cx + 1) * c0 + c0 / 2)
 
 
 def test_window_faces_and_hanging_corners():

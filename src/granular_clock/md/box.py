@@ -23,7 +23,9 @@ import math
 import numba
 
 from granular_clock.md.floor import plate_event
+from granular_clock.md.geometry import COL_SEG_LEFT_END, COL_SEG_RIGHT, COLUMN_WIDTH
 from granular_clock.md.layout import (
+    P_COLS,
     P_G,
     P_H,
     P_NSEG,
@@ -43,6 +45,11 @@ from granular_clock.md.walls import (
 
 INF = math.inf
 
+#: a table of at most this many segments (or corners) is scanned whole: the
+#: look-up of a column's range costs as much as the scan (the paper's box has one
+#: segment and one corner, and runs the very code of the one-partition engine)
+SHORT_TABLE = 2
+
 
 @numba.njit(cache=True, _nrt=False)
 def face_code(segment, side):
@@ -52,7 +59,7 @@ def face_code(segment, side):
 
 
 @numba.njit(cache=True, _nrt=False)
-def box_wall_event(x, y, vx, vy, r, t, fp, plate=None):
+def box_wall_event(x, y, vx, vy, r, t, fp, plate=None, cx=-1):
     """Earliest contact with the side walls, floor, ceiling and partition faces.
 
     Parameters
@@ -68,6 +75,11 @@ def box_wall_event(x, y, vx, vy, r, t, fp, plate=None):
     plate : ndarray or None
         ``[a, w, e]`` of a vibrating floor, ``None`` for a fixed one (a type of
         its own: the compiled loop of a fixed floor has no plate code at all).
+    cx : int
+        The disc's base-grid column: the face scans then start at the column's
+        entries of the columns table (:func:`granular_clock.md.geometry.column_table`),
+        skipping the segments the disc cannot meet; ``-1``, or a table of at most
+        :data:`SHORT_TABLE` segments, scans the whole table (same result).
 
     Returns
     -------
@@ -110,8 +122,14 @@ def box_wall_event(x, y, vx, vy, r, t, fp, plate=None):
     # the scan and it stops at the first one beyond the best so far.
     n = int(fp[P_NSEG])
     base = int(fp[P_SEG])
+    first = 0
+    end = n
+    if cx >= 0 and n > SHORT_TABLE:
+        col = int(fp[P_COLS]) + COLUMN_WIDTH * cx
+        first = int(fp[col + COL_SEG_RIGHT])
+        end = int(fp[col + COL_SEG_LEFT_END])
     if vx > 0.0:
-        for k in range(n):
+        for k in range(first, n):
             xs = fp[base + 3 * k]
             if xs <= x:
                 continue
@@ -127,7 +145,7 @@ def box_wall_event(x, y, vx, vy, r, t, fp, plate=None):
                     best = tau
                     code = PARTITION_LEFT_FACE + 2 * k
     elif vx < 0.0:
-        for k in range(n - 1, -1, -1):
+        for k in range(end - 1, -1, -1):
             xs = fp[base + 3 * k]
             if x < xs:
                 continue

@@ -47,7 +47,7 @@ import math
 import numba
 import numpy as np
 
-from granular_clock.md.box import box_wall_event
+from granular_clock.md.box import SHORT_TABLE, box_wall_event
 from granular_clock.md.branchless import opaque, select
 from granular_clock.md.cells import (
     cell_insert,
@@ -59,6 +59,13 @@ from granular_clock.md.cells import (
 )
 from granular_clock.md.flight import advance, position_at
 from granular_clock.md.floor import plate_velocity
+from granular_clock.md.geometry import (
+    COL_CORNER_END,
+    COL_CORNER_FIRST,
+    COL_HI,
+    COL_LO,
+    COLUMN_WIDTH,
+)
 from granular_clock.md.layout import (
     COUNTER,
     CX,
@@ -73,6 +80,7 @@ from granular_clock.md.layout import (
     NXT,
     P_ALPHA,
     P_C0,
+    P_COLS,
     P_CORNER,
     P_G,
     P_MASS,
@@ -239,16 +247,29 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch, plate):
         tau = fd[i, WALL_T] - t
         code = idd[i, WALL_CODE]
     else:
-        tau, code = box_wall_event(xi, yi, vxi, vyi, ri, t, fp, plate)
+        tau, code = box_wall_event(xi, yi, vxi, vyi, ri, t, fp, plate, cxi)
         fd[i, WALL_T] = t + tau
         idd[i, WALL_CODE] = code
     if tau < best:
         best = tau
         kind = WALL
         partner = code
-    # the partitions' end points inside the box (the corners table)
+    # the partitions' end points inside the box (the corners table).  With more
+    # than SHORT_TABLE of them, only those of the column's range when the disc's
+    # reach is inside the column's bounds (always, but for round-off:
+    # geometry.column_table), so the work does not grow with the number of
+    # corners; a short table (the paper's box: one corner) is scanned whole, as
+    # cheap as the look-up
     base = int(fp[P_CORNER])
-    for k in range(int(fp[P_NCORNER])):
+    k_first = 0
+    k_end = int(fp[P_NCORNER])
+    if k_end > SHORT_TABLE:
+        col = int(fp[P_COLS]) + COLUMN_WIDTH * cxi
+        reach = ri + (abs(vxi) * best if best < INF else INF)
+        if xi - reach > fp[col + COL_LO] and xi + reach < fp[col + COL_HI]:
+            k_first = int(fp[col + COL_CORNER_FIRST])
+            k_end = int(fp[col + COL_CORNER_END])
+    for k in range(k_first, k_end):
         px = fp[base + 2 * k]
         if abs(xi - px) < ri + (abs(vxi) * best if best < INF else INF):
             tau = corner_event(xi, yi, vxi, vyi, ri, px, fp[base + 2 * k + 1], g, best)

@@ -8,7 +8,11 @@ engine's float parameters ``fp`` (layout in :mod:`granular_clock.md.layout`):
   as ``-inf`` and one on the ceiling as ``+inf`` (the face then reaches as far as
   a disc can: a vibrating plate moves below ``y = 0``);
 - corners ``[m, 2]``: every end strictly inside the box, in the order of the
-  segments (bottom before top).
+  segments (bottom before top), hence sorted by ``x``;
+- columns ``[nx, 6]`` (:func:`column_table`): for each column of the base grid,
+  the range of corners a disc there can reach before it leaves the column, and
+  where the face scans start, so that the work of one event does not grow with
+  the number of segments.
 
 The compartments are the regions between consecutive distinct partition
 positions (``config.boundaries``); a disc belongs to the compartment its centre's
@@ -43,6 +47,60 @@ def corner_table(config: SimulationConfig) -> np.ndarray:
         if p.top < config.H:
             rows.append((p.x, p.top))
     return np.array(rows, dtype=np.float64).reshape(-1, 2)
+
+
+#: the columns of :func:`column_table`
+COL_LO, COL_HI, COL_CORNER_FIRST, COL_CORNER_END, COL_SEG_RIGHT, COL_SEG_LEFT_END = range(6)
+COLUMN_WIDTH = 6
+
+
+def column_table(segments: np.ndarray, corners: np.ndarray, c0: float, nx: int,
+                 r_max: float) -> np.ndarray:
+    """Per base-grid column ``cx`` (``[cx c0, (cx + 1) c0]``), what the engine scans
+    of the box tables, ``[nx, 6]`` float64 (exact integers for the indices):
+
+    ``COL_LO, COL_HI``
+        the reach test: a disc of column ``cx`` whose corner reach ``r + |v_x|
+        tau`` (``tau`` its earliest crossing or wall contact) lies strictly
+        inside ``(COL_LO, COL_HI)`` can only meet the corners of the range below.
+        ``COL_LO = (cx - 2) c0 - r_max``, ``COL_HI = (cx + 3) c0 + r_max``
+        (``-inf``/``+inf`` at the box's ends, beyond which there is nothing): a
+        disc inside its column has ``|v_x| tau <= c0`` (it leaves the column by
+        then), so its reach is at most ``r_max + c0`` and the test passes with a
+        cell to spare; should it fail (a disc far out of its column), the engine
+        scans every corner.
+    ``COL_CORNER_FIRST, COL_CORNER_END``
+        the corners with ``x`` in ``[COL_LO - c0, COL_HI + c0]`` (a contiguous
+        range: corners are sorted by ``x``; the extra cell absorbs the round-off
+        of the reach test);
+    ``COL_SEG_RIGHT``
+        the first segment with ``x > (cx - 1) c0``: a disc moving right (centre
+        at ``x >= cx c0`` up to round-off) meets none before it;
+    ``COL_SEG_LEFT_END``
+        one past the last segment with ``x <= (cx + 2) c0``: a disc moving left
+        meets none after it.
+
+    The scans over these ranges do the very operations of the scans over the
+    whole tables on the entries that can matter, so trajectories are unchanged
+    bit for bit.
+    """
+    xs = segments[:, 0]
+    px = corners[:, 0]
+    if np.any(np.diff(xs) < 0) or np.any(np.diff(px) < 0):
+        raise ValueError("segments and corners must be sorted by x")
+    out = np.empty((nx, COLUMN_WIDTH), dtype=np.float64)
+    for cx in range(nx):
+        lo = -math.inf if cx == 0 else (cx - 2) * c0 - r_max
+        hi = math.inf if cx == nx - 1 else (cx + 3) * c0 + r_max
+        out[cx, COL_LO] = lo
+        out[cx, COL_HI] = hi
+        out[cx, COL_CORNER_FIRST] = np.searchsorted(px, lo - c0, side="left")
+        out[cx, COL_CORNER_END] = np.searchsorted(px, hi + c0, side="right")
+        out[cx, COL_SEG_RIGHT] = (0 if cx == 0 else
+                                  np.searchsorted(xs, (cx - 1) * c0, side="right"))
+        out[cx, COL_SEG_LEFT_END] = (len(xs) if cx == nx - 1 else
+                                     np.searchsorted(xs, (cx + 2) * c0, side="right"))
+    return out
 
 
 def compartment_of(x: np.ndarray, config: SimulationConfig) -> np.ndarray:

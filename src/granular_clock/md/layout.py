@@ -69,8 +69,11 @@ G_HEADER = 3
 # ``fp[P_SEG]`` on, three numbers each (``x, bottom, top``, sorted by ``x`` then
 # ``bottom``; ``-inf``/``+inf`` for an end on the floor/ceiling), and ``P_NCORNER``
 # corners (end points inside the box) from ``fp[P_CORNER]`` on, two numbers each
-# (``x, y``).  Counts and offsets are stored as floats (exact integers).
+# (``x, y``), then from ``fp[P_COLS]`` on one row of ``geometry.COLUMN_WIDTH``
+# numbers per column of the base grid (``geometry.column_table``: which corners
+# and segments a disc in that column can reach).  Counts and offsets are stored
+# as floats (exact integers).
 (P_W, P_H, P_WALL_H, P_G, P_TG, P_ALPHA, P_TC, P_C0, P_THERMAL, P_VMIN, P_VIBRATING,
- P_FA, P_FOMEGA, P_FE, P_NSEG, P_SEG, P_NCORNER, P_CORNER) = range(18)
-N_FLOAT_PARAMS = 18
+ P_FA, P_FOMEGA, P_FE, P_NSEG, P_SEG, P_NCORNER, P_CORNER, P_COLS) = range(19)
+N_FLOAT_PARAMS = 19
 P_MASS = N_FLOAT_PARAMS

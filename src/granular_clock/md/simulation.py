@@ -21,7 +21,12 @@ from granular_clock.errors import FileFormatError
 from granular_clock.md import engine, layout
 from granular_clock.md.cells import build_levels, level_cells, pack_grid
 from granular_clock.md.floor import plate_height
-from granular_clock.md.geometry import corner_table, segment_distance, segment_table
+from granular_clock.md.geometry import (
+    column_table,
+    corner_table,
+    segment_distance,
+    segment_table,
+)
 from granular_clock.md.initial import maxwell_velocities, place_discs
 from granular_clock.md.queue import new_tree, tree_build
 from granular_clock.md.rng import seed_state
@@ -101,7 +106,11 @@ class Simulation:
         fp[layout.P_SEG] = fp.shape[0]
         fp[layout.P_NCORNER] = self.corners.shape[0]
         fp[layout.P_CORNER] = fp.shape[0] + self.segments.size
-        self.fp = np.concatenate([fp, self.segments.ravel(), self.corners.ravel()])
+        fp[layout.P_COLS] = fp[layout.P_CORNER] + self.corners.size
+        self.columns = column_table(self.segments, self.corners, float(levels["c0"]),
+                                    int(levels["nx"]), 0.5 * float(np.max(diam)))
+        self.fp = np.concatenate([fp, self.segments.ravel(), self.corners.ravel(),
+                                  self.columns.ravel()])
         # the vibrating plate [a, w, e] as an argument of its own, None for a fixed
         # floor: the compiled loop is then specialised without any plate code
         self.plate = (np.array([fp[layout.P_FA], fp[layout.P_FOMEGA], fp[layout.P_FE]])
