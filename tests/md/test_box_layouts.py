@@ -201,6 +201,43 @@ def test_resume_with_windows_and_a_vibrating_floor_is_bit_exact(tmp_path):
     np.testing.assert_allclose(whole.timeseries["occupancy"].sum(axis=2), 1.0)
 
 
+PLATE_OFF = dict(floor_amplitude=None, floor_frequency=None, floor_restitution=None)
+
+
+@pytest.mark.parametrize("floor, layout_name", [
+    ("thermal", "window"), ("thermal", "compartments"),
+    ("elastic", "paper"), ("elastic", "window"),
+    ("vibrating", "paper"), ("vibrating", "compartments"),
+])
+def test_resume_is_bit_exact_for_every_floor_and_layout(tmp_path, floor, layout_name):
+    """Every floor on every kind of layout (with the thermal floor on the paper's
+    box in ``test_run_resume.py`` and the vibrating floor with windows above): a
+    run cut at an arbitrary time and resumed ends in the very state of the
+    uninterrupted run, samples included.  An elastic floor runs with elastic discs
+    (``alpha = 1``: the gas does not collapse)."""
+    changes = {"floor": floor, "duration": 16.0}
+    if floor != "vibrating":
+        changes.update(PLATE_OFF)
+    if floor == "elastic":
+        changes["alpha"] = 1.0
+    if layout_name == "paper":
+        changes["partitions"] = None
+    elif layout_name == "compartments":
+        changes.update(partitions=None, compartments=3, partition_height=20.0)
+    config = window_config(**changes)
+    whole = simulate(config, out=tmp_path / "whole.h5")
+    part = tmp_path / "part.h5"
+    simulate(config.replace(duration=7.3), out=part)
+    resumed = simulate(config, out=part, resume=True)
+    assert resumed.collisions_this_session > 0
+    for key in ("t", "occupancy", "temperature", "compartment_height", "collisions", "events"):
+        np.testing.assert_array_equal(whole.timeseries[key], resumed.timeseries[key])
+    for key in ("x", "y", "vx", "vy"):
+        np.testing.assert_array_equal(whole.final[key], resumed.final[key])
+    k = 2 if layout_name == "paper" else 3
+    assert whole.timeseries["occupancy"].shape[1:] == (2, k)
+
+
 def test_run_file_info_and_analyze_of_a_three_compartment_vibrating_box(tmp_path, capsys):
     """The run file holds the per-compartment series; ``info`` and ``analyze``
     report the compartments and the plate's Gamma and S; the xarray view has a
