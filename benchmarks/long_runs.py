@@ -23,7 +23,8 @@ The cases (``--case``):
     collapses onto the floor within a few thousand collisions (the TC model then
     turns it into an elastic resting bed: ``tests/md/test_hard_core_in_collapse.py``
     checks that state), so the meaningful long run of this floor is the
-    conservative gas, in a dense barometric bed at this low energy; its energy is
+    conservative gas (big discs in a dense bed, small ones a barometric atmosphere
+    above it); its energy is
     reported too (it is conserved up to the ``v_min`` rule of resting contacts).
 ``vibrating``
     the paper's box on a vibrating floor at low driving, ``a = 0.5``, ``f = 0.32``
