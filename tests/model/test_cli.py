@@ -27,21 +27,24 @@ def test_bifurcation_json_has_hopf_lower_transition_and_branches(tmp_path, capsy
     (bisection on eigenvalues of a finite-difference Jacobian, exact to ~1e-9: rel
     1e-7).
 
-    REGRESSION VALUE, not independent: the lower transition ``A_c = 1.6107588`` is
-    the package's own earlier measurement (docs/model.md, "Numbers found",
-    ``locate_lower_transition`` with a bracket of width 1.5e-9); the window
-    [1.60, 1.62] only pins it to that measurement within the spacing of this coarse
-    9-point scan, it does not show that the value is right.
+    The lower transition comes from the cycle branch (method "continuation"): a
+    fold of cycles.  Its location is checked against integration in
+    tests/model/test_cycle_continuation.py; the window [1.60, 1.62] here only says
+    the command reports that point (the pitchfork at 1.692 and the asymmetric Hopf
+    point at 1.623 lie outside it).
     """
     assert main(["model", "bifurcation", "--R", "3", "--lam", "0.1", "--A-min", "1.55",
-                 "--A-max", "1.95", "--n-A", "9", "--json", "--out", str(tmp_path)]) == 0
+                 "--A-max", "1.95", "--n-A", "9", "--period-max", "200", "--json",
+                 "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     sym = [h for h in data["hopf"] if h["branch"] == "symmetric"]
     A_h, omega_h = hopf_point(3.0)
     assert sym and sym[0]["A"] == pytest.approx(A_h, rel=1e-7)
     assert sym[0]["omega"] == pytest.approx(omega_h, rel=1e-7)
-    assert 1.60 < data["lower_transition"]["A"] < 1.62  # regression value (docstring)
-    assert data["lower_transition"]["kind"] in ("homoclinic", "SNIC", "fold")
+    assert 1.60 < data["lower_transition"]["A"] < 1.62
+    assert data["lower_transition"]["kind"] == "fold"
+    assert data["lower_transition"]["method"] == "continuation"
+    assert {"symmetric", "asymmetric"} <= set(data["cycle_branches"])
     assert {"A", "regime", "amplitude_n", "amplitude_m", "period"} <= set(data["branches"][0])
     assert (tmp_path / "bifurcation.csv").exists()
 

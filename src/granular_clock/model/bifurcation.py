@@ -4,17 +4,23 @@
 
 - the local bifurcations (Hopf and pitchfork of the symmetric state; Hopf and
   saddle-node of the asymmetric branches, see :mod:`.continuation`);
-- the stable limit cycle, followed by integration downwards in ``A`` from just
-  below the symmetric Hopf point (each step starts on the previous cycle);
-- the **lower transition** where that cycle disappears
-  (:func:`locate_lower_transition`, bisection in ``A``), and the law by which the
-  period grows as it is approached (:func:`period_scaling`): a fit of
+- the **cycle branches** by continuation (:mod:`.model_cycles`): from the
+  symmetric state's Hopf point (largest ``A``) and from the asymmetric pair's
+  Hopf points, stable and unstable, with periods and Floquet multipliers;
+- the **lower transition** where the stable cycle from the symmetric Hopf point
+  ends, with its ``kind`` read off that branch (:func:`.model_cycles.lower_end`:
+  ``fold`` at a fold of cycles, ``homoclinic`` if the period diverges first...);
+- the stable limit cycle measured by integration on the ``A`` grid of the rows
+  (each step starts on the previous cycle), a cross-check of the branch;
+- :func:`locate_lower_transition` (bisection by integration) and the period-law
+  fits of :func:`fit_period_law` remain available: a fit of
   ``T = a + b ln(1/(A - A_c))`` (global, homoclinic-type: a cycle that comes
   close to a saddle object spends ``(1/mu) ln(1/delta)`` near it, ``mu`` its
   unstable rate) against ``T = a + b (A - A_c)^(-1/2)`` (saddle-node on the
   invariant circle, SNIC) and ``T = T_c - b (A - A_c)^(1/2)`` (saddle-node of
-  cycles, "fold": finite period, a Floquet multiplier tending to +1).  The best
-  fit names the ``kind``; the Floquet multipliers are reported as evidence.
+  cycles, "fold": finite period, a Floquet multiplier tending to +1).  These fits
+  do not decide the ``kind`` any more (they disagreed with the multipliers, issue
+  13); the diagram reports them for the stable cycles of the branch near its end.
 - rows of regimes on a grid of ``A``: which attractors coexist there.
 """
 
@@ -25,17 +31,22 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from granular_clock.errors import UserInputError
 from granular_clock.model.continuation import (
     BifurcationPoint,
     Branch,
+    all_symmetric_bifurcations,
     asymmetric_bifurcations,
     check_range,
     continue_asymmetric,
+    range_containing,
     symmetric_bifurcations,
 )
+from granular_clock.model.cycle_branch import CycleBranch
 from granular_clock.model.cycles import CycleMeasurement, floquet_multipliers, measure_cycle
 from granular_clock.model.equations import SYMMETRIC_STATE, ModelParams
 from granular_clock.model.fixed_points import find_fixed_points
+from granular_clock.model.model_cycles import lower_end
 
 REGIMES = ("homogeneous", "periodic", "asymmetric")
 
@@ -90,10 +101,17 @@ class LowerTransition:
     bracket : (float, float)
         ``A`` just without / just with the cycle.
     kind : str
-        ``"homoclinic"`` or ``"SNIC"`` from the period law (or ``"unknown"``).
+        From the cycle branch (:func:`.model_cycles.lower_end`): ``"fold"``,
+        ``"homoclinic"``, ``"period-doubling"``, ``"torus"`` or ``"hopf"``; from the
+        older bisection :func:`locate_lower_transition` the best period-law fit.
     cycle_state : array, shape (4,)
         A point of the cycle at the upper end of the bracket.
     scaling : PeriodScaling or None
+    method : {"continuation", "integration"}
+    period : float
+        Period of the cycle where it ends (``nan`` if unknown).
+    multipliers : complex array or None
+        Floquet multipliers there (trivial first).
     """
 
     A: float
@@ -101,9 +119,15 @@ class LowerTransition:
     kind: str
     cycle_state: NDArray[np.float64]
     scaling: PeriodScaling | None = None
+    method: str = "integration"
+    period: float = float("nan")
+    multipliers: NDArray[np.complex128] | None = None
 
     def to_dict(self) -> dict[str, object]:
-        out: dict[str, object] = {"A": self.A, "bracket": list(self.bracket), "kind": self.kind}
+        out: dict[str, object] = {"A": self.A, "bracket": list(self.bracket), "kind": self.kind,
+                                  "method": self.method, "period": self.period}
+        if self.multipliers is not None:
+            out["multipliers"] = [[float(z.real), float(z.imag)] for z in self.multipliers]
         if self.scaling is not None:
             out["period_scaling"] = self.scaling.to_dict()
         return out
@@ -216,6 +240,7 @@ class BifurcationDiagram:
     fixed_points: list[list]
     lower_transition: LowerTransition | None
     regimes: list[str] = field(default_factory=list)
+    cycle_branches: dict[str, CycleBranch] = field(default_factory=dict)
 
     @property
     def hopf(self) -> list[BifurcationPoint]:
@@ -257,31 +282,84 @@ class BifurcationDiagram:
                 "m": self.branch.states[:, 1].tolist(),
                 "stable": self.branch.stable.tolist(),
             },
+            "cycle_branches": {name: b.to_dict() for name, b in self.cycle_branches.items()},
         }
 
 
+def _scaling_from_branch(branch: CycleBranch, end_A: float, end_index: int
+                         ) -> PeriodScaling | None:
+    """Period law fits over the stable cycles within 3e-3 of the end (at least 3)."""
+    pts = [c for c in branch.points[:end_index + 1] if c.stable and 0 < abs(c.p - end_A) <= 3e-3]
+    if len(pts) < 3:
+        return None
+    delta = np.array([abs(c.p - end_A) for c in pts])
+    period = np.array([c.T for c in pts])
+    mult = np.array([float(np.abs(c.multipliers[1:]).max()) for c in pts])
+    return fit_period_law(delta, period, mult)
+
+
+def cycle_branches(R: float, lam: float, points: list[BifurcationPoint], A_min: float,
+                   A_max: float, *, variant: str = "relaxation",
+                   period_max: float | None = None) -> dict[str, CycleBranch]:
+    """Cycle branches from the Hopf points: ``"symmetric"`` (from the symmetric state's
+    largest Hopf ``A``) and ``"asymmetric"`` (from the lowest Hopf point of the
+    asymmetric pair; the mirror branch is its image under the box exchange).
+
+    Each is followed until it leaves ``[A_min, A_max]``, returns to a Hopf point,
+    runs into a homoclinic orbit (period above ``period_max``, default 50 times the
+    Hopf period) or fails.
+    """
+    from granular_clock.model.model_cycles import branch_from_hopf
+
+    out: dict[str, CycleBranch] = {}
+    for name in ("symmetric", "asymmetric"):
+        hopf = [p for p in points if p.kind == "hopf" and p.branch == name]
+        if not hopf:
+            continue
+        h = max(hopf, key=lambda p: p.A) if name == "symmetric" else min(hopf, key=lambda p: p.A)
+        try:
+            out[name] = branch_from_hopf(R, lam, h.A, h.state, A_min=A_min, A_max=A_max,
+                                         variant=variant,
+                                         period_max=period_max if period_max is not None
+                                         else 50 * 2 * np.pi / h.omega)
+        except UserInputError:
+            continue  # a degenerate Hopf point: no branch
+    return out
+
+
 def bifurcation_diagram(
-    R: float = 3.0, lam: float = 0.1, *, A_min: float = 1.2, A_max: float = 2.2,
+    R: float = 3.0, lam: float = 0.1, *, A_min: float | None = None, A_max: float | None = None,
     n_A: int = 41, variant: str = "relaxation", locate_transition: bool = True,
-    scaling_points: int = 8,
+    scaling_points: int = 8, period_max: float | None = None,
 ) -> BifurcationDiagram:
     """Bifurcation diagram in ``A`` at fixed ``R``, ``lam`` (paper Fig. 3a).
 
     Parameters
     ----------
     R, lam : float
-    A_min, A_max : float
-        Range of ``A`` (``0 < A_min < A_max``).
+    A_min, A_max : float or None
+        Range of ``A`` (``0 < A_min < A_max``).  If either is ``None``, every Hopf
+        and pitchfork point of the symmetric state is found first
+        (:func:`.continuation.all_symmetric_bifurcations`) and the range is
+        :func:`.continuation.range_containing` them (``[0.85 A_first, 1.15 A_last]``);
+        a limit given is kept.
     n_A : int
         Grid points for the regime rows (>= 2).
     variant : str
     locate_transition : bool
-        Bisect for the lower end of the cycle and fit its period law.
+        Continue the cycle branches and read the lower transition off them.
     scaling_points : int
-        Points of the period-law fit.
+        Unused (kept for the callers of the bisection era).
+    period_max : float or None
+        Cycle branches stop as homoclinic approaches above this period (default 50
+        times the period at their Hopf point).
     """
-    from granular_clock.errors import UserInputError
-
+    del scaling_points
+    if A_min is None or A_max is None:
+        ModelParams(1.0, R, lam, variant)
+        lo, hi = range_containing(all_symmetric_bifurcations(R, lam, variant=variant))
+        A_min = lo if A_min is None else A_min
+        A_max = hi if A_max is None else A_max
     ModelParams(A_min, R, lam, variant)  # validates R, lam, variant and A_min > 0
     check_range("A", A_min, A_max)
     if n_A < 2:
@@ -300,24 +378,33 @@ def bifurcation_diagram(
     fixed = [find_fixed_points(ModelParams(float(a), R, lam, variant)) for a in A]
     cycles: list[CycleMeasurement | None] = [None] * n_A
     lower = None
+    branches: dict[str, CycleBranch] = {}
     sym_hopf = [p for p in points if p.kind == "hopf" and p.branch == "symmetric"]
+    if locate_transition and variant == "relaxation":
+        branches = cycle_branches(R, lam, points, A_min, A_max, variant=variant,
+                                  period_max=period_max)
+        sym = branches.get("symmetric")
+        end = lower_end(sym) if sym is not None else None
+        if sym is not None and end is not None:
+            c = sym.points[end.index]
+            nxt = sym.points[min(end.index + 1, len(sym.points) - 1)]
+            lower = LowerTransition(end.A, (min(c.p, nxt.p), max(c.p, nxt.p)), end.kind,
+                                    c.orbit.X[0].copy(), _scaling_from_branch(sym, end.A,
+                                                                              end.index),
+                                    "continuation", end.period, end.multipliers)
     if sym_hopf and variant == "relaxation":
         a_h = max(p.A for p in sym_hopf)
         below = np.nonzero(A < a_h)[0][::-1]
         y = _start_below_hopf(sym_hopf[-1])
-        last_with, last_state = None, None
+        seen = False
         for i in below:
             c = measure_cycle(ModelParams(float(A[i]), R, lam, variant), y0=y,
-                              t_transient=3000.0 if last_with is None else 1500.0)
+                              t_transient=1500.0 if seen else 3000.0)
             cycles[i] = c
             if c.periodic:
                 y = c.final_state
-                last_with, last_state = float(A[i]), c.final_state
-            elif last_with is not None:
-                if locate_transition:
-                    lower = locate_lower_transition(R, lam, last_with, float(A[i]), last_state,
-                                                    variant=variant,
-                                                    scaling_points=scaling_points)
+                seen = True
+            elif seen:
                 break
     regimes = []
     for fps, cyc in zip(fixed, cycles, strict=True):
@@ -329,4 +416,5 @@ def bifurcation_diagram(
         if any(f.stable for f in fps[1:]):
             found.append("asymmetric")
         regimes.append("+".join(found) if found else "none")
-    return BifurcationDiagram(R, lam, variant, A, points, branch, cycles, fixed, lower, regimes)
+    return BifurcationDiagram(R, lam, variant, A, points, branch, cycles, fixed, lower, regimes,
+                              branches)

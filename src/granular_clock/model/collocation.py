@@ -334,9 +334,11 @@ def correct(
             extra = [(phase_grad, 0.0, 0.0), (np.zeros_like(orbit.X), 0.0, 1.0)]
         F, A, _ = _bordered(problem, orbit, extra)
         G = np.concatenate([F, [phase, arc]])
-        res = float(np.abs(G).max())
+        previous, res = res, float(np.abs(G).max())
         if not np.all(np.isfinite(G)):
             return NewtonResult(orbit, False, it, np.inf)
+        if it >= 3 and res > previous:  # Newton is diverging: give up early
+            return NewtonResult(orbit, False, it, res)
         try:
             du = _lu(A).solve(-G)
         except RuntimeError:  # singular matrix

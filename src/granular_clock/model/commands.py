@@ -1,4 +1,4 @@
-"""``granular-clock model run | stability | bifurcation | phase-diagram | noise``.
+"""``granular-clock model run | stability | bifurcation | cycles | phase-diagram | noise``.
 
 Each sub-command writes its figure (PNG) and data (JSON, CSV or NPZ) into
 ``--out DIR`` (default ``runs/model``) and, with ``--json``, prints a
@@ -127,7 +127,8 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
 
     diagram = bifurcation_diagram(args.R, args.lam, A_min=args.A_min, A_max=args.A_max,
                                   n_A=args.n_A, variant=args.variant,
-                                  locate_transition=not args.no_transition)
+                                  locate_transition=not args.no_transition,
+                                  period_max=args.period_max)
     out = _prepare(args)
     rows = diagram.rows()
     with open(out / "bifurcation.csv", "w", newline="") as fh:
@@ -138,6 +139,84 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
     plot_bifurcation_diagram(diagram, ax)
     _save(fig, out / "bifurcation.png")
     _emit(args, diagram.to_dict(), out, "bifurcation")
+    return 0
+
+
+def cmd_cycles(args: argparse.Namespace) -> int:
+    """One branch of limit cycles by continuation in ``A``."""
+    import csv
+
+    import matplotlib.pyplot as plt
+
+    from granular_clock.errors import UserInputError
+    from granular_clock.model.continuation import (
+        asymmetric_bifurcations,
+        check_range,
+        continue_asymmetric,
+        symmetric_bifurcations,
+    )
+    from granular_clock.model.equations import SYMMETRIC_STATE, ModelParams
+    from granular_clock.model.model_cycles import (
+        branch_from_hopf,
+        branch_from_integration,
+        lower_end,
+        nearest_fixed_point,
+    )
+    from granular_clock.plots.model import plot_cycle_branch
+
+    ModelParams(args.A_min, args.R, args.lam, args.variant)
+    check_range("A", args.A_min, args.A_max)
+    if args.intervals < 4:
+        raise UserInputError(f"--intervals must be >= 4, got {args.intervals!r}")
+    common = {"A_min": args.A_min, "A_max": args.A_max, "variant": args.variant,
+              "period_max": args.period_max}
+    if args.start == "hopf":
+        hopf = [p for p in symmetric_bifurcations(args.R, args.lam, args.A_min, args.A_max,
+                                                  variant=args.variant) if p.kind == "hopf"]
+        if not hopf:
+            raise UserInputError(f"--start hopf: the symmetric state has no Hopf point in "
+                                 f"[{args.A_min!r}, {args.A_max!r}]")
+        h = max(hopf, key=lambda p: p.A)
+        branch = branch_from_hopf(args.R, args.lam, h.A, SYMMETRIC_STATE,
+                                  n_intervals=max(args.intervals // 2, 4), **common)
+    elif args.start == "asymmetric-hopf":
+        b = continue_asymmetric(args.R, args.lam, args.A_min, args.A_min, args.A_max,
+                                variant=args.variant)
+        hopf = [] if b is None else [p for p in asymmetric_bifurcations(b, args.R, args.lam,
+                                                                        variant=args.variant)
+                                     if p.kind == "hopf"]
+        if not hopf:
+            raise UserInputError(f"--start asymmetric-hopf: no Hopf point of the asymmetric "
+                                 f"states in [{args.A_min!r}, {args.A_max!r}]")
+        h = min(hopf, key=lambda p: p.A)
+        branch = branch_from_hopf(args.R, args.lam, h.A, h.state,
+                                  n_intervals=max(args.intervals // 2, 4), **common)
+    else:
+        try:
+            A0 = float(args.start)
+        except ValueError:
+            raise UserInputError(f"--start must be 'hopf', 'asymmetric-hopf' or a number, got "
+                                 f"{args.start!r}") from None
+        branch = branch_from_integration(args.R, args.lam, A0, direction=args.direction,
+                                         n_intervals=args.intervals, **common)
+    if branch.end == "failed" and len(branch.points) < 2:
+        raise UserInputError("the cycle branch failed to converge after its first point")
+    out = _prepare(args)
+    rows = branch.rows()
+    with open(out / "cycles.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    plot_cycle_branch(branch, axes)
+    _save(fig, out / "cycles.png")
+    end = lower_end(branch)
+    summary = {"params": {"R": args.R, "lam": args.lam, "variant": args.variant},
+               "start": args.start, "branch": branch.to_dict(),
+               "stable_end": None if end is None else end.to_dict(),
+               "nearest_fixed_point": nearest_fixed_point(branch, args.R, args.lam,
+                                                          args.variant)}
+    _emit(args, summary, out, "cycles")
     return 0
 
 
@@ -241,12 +320,33 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = sub.add_parser("bifurcation", help="bifurcation diagram in A (Fig. 3a)")
     _common(p, A=None)
-    p.add_argument("--A-min", type=float, default=1.2)
-    p.add_argument("--A-max", type=float, default=2.2)
+    p.add_argument("--A-min", type=float, default=None,
+                   help="lower A limit (default: 0.85 x the lowest bifurcation of the "
+                        "symmetric state, all of them found first)")
+    p.add_argument("--A-max", type=float, default=None,
+                   help="upper A limit (default: 1.15 x the highest one)")
     p.add_argument("--n-A", type=int, default=41)
     p.add_argument("--no-transition", action="store_true",
-                   help="skip locating the lower transition and its period law")
+                   help="skip the cycle continuation and the lower transition")
+    p.add_argument("--period-max", type=float, default=None,
+                   help="cycle branches stop above this period (default 50 x the Hopf period)")
     p.set_defaults(handler=cmd_bifurcation)
+
+    p = sub.add_parser("cycles", help="continue limit cycles in A (stable and unstable)")
+    _common(p, A=None)
+    p.add_argument("--start", default="hopf",
+                   help="'hopf' (the symmetric state's Hopf point, default), "
+                        "'asymmetric-hopf', or a number: the A of a cycle found by integration "
+                        "from the Fig. 1a start")
+    p.add_argument("--direction", type=float, default=-1.0, choices=(-1.0, 1.0),
+                   help="from an integrated cycle: -1 towards lower A (default), +1 higher")
+    p.add_argument("--A-min", type=float, default=1.2)
+    p.add_argument("--A-max", type=float, default=2.2)
+    p.add_argument("--intervals", type=int, default=80,
+                   help="collocation mesh intervals of the first cycle (>= 4, default 80)")
+    p.add_argument("--period-max", type=float, default=3000.0,
+                   help="stop as a homoclinic approach once the period exceeds this")
+    p.set_defaults(handler=cmd_cycles)
 
     p = sub.add_parser("phase-diagram", help="regimes in the (R, A) plane (Fig. 3b)")
     _common(p, A=None)

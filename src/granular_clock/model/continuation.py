@@ -111,6 +111,60 @@ def symmetric_bifurcations(
     return sorted(points, key=lambda p: p.A)
 
 
+def all_symmetric_bifurcations(R: float, lam: float, *, variant: str = "relaxation",
+                               A_low: float = 1e-2, A_high: float = 1e2, samples: int = 20001
+                               ) -> list[BifurcationPoint]:
+    """Every Hopf and pitchfork point of the symmetric state for ``A`` in ``[A_low, A_high]``.
+
+    The scalar functions ``c1 c2 - c3`` (Hopf, with ``c2 > 0``) and ``c3``
+    (pitchfork) of the symmetric block's characteristic polynomial are sampled on a
+    logarithmic grid of ``samples`` points (spacing 0.05 % in ``A``), their sign
+    changes bracketed and refined by ``brentq``.  A pair of roots closer than the
+    grid spacing would be missed; the default range ``[0.01, 100]`` covers every
+    ``A`` where ``F0 = exp(-(1 + R)/(4 A))`` is neither ~0 nor ~1 for ``R`` up to ~10.
+    """
+    from scipy.optimize import brentq
+
+    sign = ModelParams(A_low, R, lam, variant).relaxation_sign
+    A = np.geomspace(A_low, A_high, samples)
+    c1, c2, c3 = symmetric_characteristic_coefficients(A, R, lam, sign)
+    points: list[BifurcationPoint] = []
+
+    def hopf_fn(a: float) -> float:
+        c1, c2, c3 = symmetric_characteristic_coefficients(a, R, lam, sign)
+        return float(c1 * c2 - c3)
+
+    def pitch_fn(a: float) -> float:
+        return float(symmetric_characteristic_coefficients(a, R, lam, sign)[2])
+
+    for kind, values, fn in (("hopf", c1 * c2 - c3, hopf_fn), ("pitchfork", c3, pitch_fn)):
+        for i in np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)[0]:
+            a = brentq(fn, A[i], A[i + 1], xtol=1e-14, rtol=1e-14)
+            c2a = symmetric_characteristic_coefficients(a, R, lam, sign)[1]
+            if kind == "hopf" and c2a <= 0:
+                continue
+            w = _eig(SYMMETRIC_STATE, a, R, lam, sign)
+            omega = float(np.sqrt(c2a)) if kind == "hopf" else float("nan")
+            points.append(BifurcationPoint(kind, float(a), "symmetric", SYMMETRIC_STATE.copy(),
+                                           omega, w))
+    return sorted(points, key=lambda p: p.A)
+
+
+def range_containing(points: list[BifurcationPoint], *, margin: float = 0.15,
+                     default: tuple[float, float] = (1.2, 2.2)) -> tuple[float, float]:
+    """``A`` limits containing every point: ``[(1 - margin) A_first, (1 + margin) A_last]``.
+
+    ``default`` when there are no points.  The lower margin leaves room for what
+    lies below the symmetric state's points (the asymmetric states' Hopf point and
+    the end of the cycle lie below the pitchfork at ``R = 3``).
+    """
+    if not points:
+        return default
+    lo = min(p.A for p in points)
+    hi = max(p.A for p in points)
+    return (1.0 - margin) * lo, (1.0 + margin) * hi
+
+
 def hopf_line(R: NDArray[np.float64], lam: float, A_min: float, A_max: float,
               *, samples: int = 1201) -> NDArray[np.float64]:
     """Analytic Hopf line of the symmetric state: for each ``R`` the largest Hopf ``A``.

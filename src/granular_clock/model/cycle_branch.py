@@ -252,7 +252,7 @@ def continue_cycles(
     problem: Problem, orbit: Orbit, tangent: Tangent, *, p_min: float, p_max: float,
     step: float = 0.02, max_step: float = 0.05, min_step: float = 1e-7, max_steps: int = 400,
     period_max: float = np.inf, amplitude_floor: float = 1e-6, max_intervals: int = 320,
-    tol: float = 1e-10, detect: bool = True,
+    tol: float = 1e-10, detect: bool = True, max_failures: int = 10,
 ) -> CycleBranch:
     """Follow the branch through ``orbit`` along ``tangent`` (pseudo-arclength).
 
@@ -278,6 +278,9 @@ def continue_cycles(
         Newton tolerance (largest update component).
     detect : bool
         Locate LPC, PD and NS points.
+    max_failures : int
+        Consecutive failed steps (each halves the step) before the branch ends as
+        ``"failed"``.
     """
     if not p_min < p_max:
         raise UserInputError(f"{problem.name} range must satisfy min < max, got "
@@ -287,6 +290,7 @@ def continue_cycles(
     h = step
     end = "steps"
     tests = _tests(points[0])
+    failures = 0
     for _ in range(max_steps):
         out = _step(problem, orbit, tangent, h, tol)
         if out is not None and not _resolved(problem, out[0]):
@@ -298,10 +302,12 @@ def continue_cycles(
             out = None
         if out is None:
             h *= 0.5
-            if h < min_step:
+            failures += 1
+            if h < min_step or failures > max_failures:
                 end = "failed"
                 break
             continue
+        failures = 0
         new, new_t = out
         pt = _point(problem, new, new_t)
         new_tests = _tests(pt)

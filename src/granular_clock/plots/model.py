@@ -53,8 +53,29 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
     cyc_A = [r["A"] for r in rows if r["period"] is not None]
     amp = [r["amplitude_n"] for r in rows if r["period"] is not None]
     if cyc_A:
-        ax.plot(cyc_A, 0.5 + np.array(amp), "C0o", ms=3, label="cycle: 1/2 ± amplitude of n")
+        ax.plot(cyc_A, 0.5 + np.array(amp), "C0o", ms=3,
+                label="cycle by integration: 1/2 ± amplitude of n")
         ax.plot(cyc_A, 0.5 - np.array(amp), "C0o", ms=3)
+    for name, colour in (("symmetric", "C0"), ("asymmetric", "C4")):
+        br = getattr(diagram, "cycle_branches", {}).get(name)
+        if br is None:
+            continue
+        centre = np.array([c.orbit.X[:, 0].mean() for c in br.points])
+        centre = 0.5 if name == "symmetric" else centre
+        amp_b = br.amplitude[:, 0]
+        st = br.stable
+        for sgn in (1, -1):
+            y = centre + sgn * amp_b
+            ax.plot(br.p, np.where(st, y, np.nan), "-", color=colour, lw=1.5)
+            ax.plot(br.p, np.where(~st, y, np.nan), ":", color=colour, lw=1.2)
+            if name == "asymmetric":  # the mirror cycles around the other asymmetric state
+                ax.plot(br.p, np.where(~st, 1 - y, np.nan), ":", color=colour, lw=1.2)
+        ax.plot([], [], ":", color=colour, label=f"cycles from the {name} Hopf point "
+                "(continuation; solid stable, dotted unstable)")
+        for sp in br.special:
+            ax.plot([sp.point.p], [0.5 + sp.point.amplitude[0] if name == "symmetric"
+                                   else centre[sp.index] + sp.point.amplitude[0]],
+                    "k*", ms=6)
     for p in diagram.points:
         ax.axvline(p.A, color="0.7", lw=0.8)
         ax.annotate(f"{p.kind}\n{p.A:.4f}", (p.A, 1.0), fontsize=6, ha="center", va="top")
@@ -68,6 +89,27 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
     ax.set_title(f"bifurcation diagram, R={diagram.R:g}, lam={diagram.lam:g}")
     ax.legend(fontsize=6, loc="center right")
     return ax
+
+
+def plot_cycle_branch(branch: Any, axes: Any) -> Any:
+    """A cycle branch: amplitude of ``n`` and period against ``A`` (solid stable, dotted
+    unstable), special points (LPC, PD, NS) as stars.  ``axes``: two Axes."""
+    ax_a, ax_t = axes
+    st = branch.stable
+    for ax, y, label in ((ax_a, branch.amplitude[:, 0], "amplitude of n"),
+                         (ax_t, branch.T, "period")):
+        ax.plot(branch.p, np.where(st, y, np.nan), "C0-", lw=1.5, label="stable")
+        ax.plot(branch.p, np.where(~st, y, np.nan), "C3:", lw=1.5, label="unstable")
+        for sp in branch.special:
+            v = sp.point.amplitude[0] if ax is ax_a else sp.point.T
+            ax.plot([sp.point.p], [v], "k*", ms=7)
+            ax.annotate(f"{sp.kind} {sp.point.p:.6f}", (sp.point.p, v), fontsize=7)
+        ax.set_xlabel(branch.parameter)
+        ax.set_ylabel(label)
+    ax_t.set_yscale("log")
+    ax_a.legend(fontsize=7)
+    ax_a.set_title(f"cycle branch (end: {branch.end})", fontsize=9)
+    return axes
 
 
 def plot_phase_diagram(diagram: Any, ax: Any = None) -> Any:
