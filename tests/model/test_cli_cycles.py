@@ -85,3 +85,23 @@ def test_model_cycles_bad_input_exits_with_status_2_and_one_line(argv, fragment,
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("granular-clock: error:")
     assert fragment in err[0]
+
+
+def test_symmetric_curves_and_their_bogdanov_takens_point():
+    """The symmetric Hopf curve in (R, A) at lam = 0.1 against the independent Hopf
+    points of model_reference (rel 1e-7), and its end: a Bogdanov-Takens point,
+    where the independent Jacobian has a double zero eigenvalue (|mu| < 1e-4: the
+    finite-difference Jacobian errs by ~1e-10, a double root by its square root)."""
+    from granular_clock.model.two_parameter import curve_ends, symmetric_curves
+
+    values = np.array([2.0, 2.5, 3.0, 4.0])
+    curves = symmetric_curves("R", values, {"lam": 0.1})
+    hopf = [c for c in curves if c.kind == "hopf-symmetric"][0]
+    assert hopf.q == [2.5, 3.0, 4.0]  # no Hopf point at R = 2
+    for q, A in zip(hopf.q, hopf.A, strict=True):
+        assert A == pytest.approx(hopf_point(q)[0], rel=1e-7)
+    ends = [e for e in curve_ends("R", values, {"lam": 0.1}, curves)
+            if e["kind"] == "Bogdanov-Takens"]
+    assert len(ends) == 1 and 2.0 < ends[0]["q"] < 2.5
+    w = symmetric_eigenvalues(ends[0]["A"], ends[0]["q"])
+    assert np.sort(np.abs(w))[1] < 1e-4

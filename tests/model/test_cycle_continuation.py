@@ -307,3 +307,26 @@ def test_start_from_integration_continues_to_the_same_fold(model_branch):
     assert folds and folds[0].point.p == pytest.approx(fold.p, abs=1e-9)
     assert branch.points[0].p == pytest.approx(1.65, abs=1e-12)
     assert abs(multipliers(model_problem(R, LAM), branch.points[0].orbit)[0] - 1) < 1e-8
+
+
+def test_fold_curve_in_R_follows_the_fold_of_cycles(model_branch):
+    """The fold of cycles continued from R = 3 to R = 3.1 (two-parameter curve): at
+    R = 3 it is the branch's fold (the same point: 1e-12); at R = 3.1 the located
+    point has a second multiplier at 1 (1e-3, Jordan block) and integration (RK4
+    kernel, dt = 0.01, 4000 time units from that fold's cycle) keeps the cycle at
+    A_fold + 1e-5 and loses it at A_fold - 1e-5."""
+    from granular_clock.model.kernels import rk4_grid_summary
+    from granular_clock.model.two_parameter import fold_curve
+
+    fold = [s for s in model_branch.special if s.kind == "LPC"][0].point
+    curve = fold_curve("R", np.array([3.0, 3.1]), {"lam": LAM}, fold)
+    assert curve.q == [3.0, 3.1]
+    assert curve.A[0] == pytest.approx(fold.p, abs=1e-12)
+    assert curve.A[1] > curve.A[0] + 0.01  # the fold moves up with R (as the Hopf point)
+    c31 = curve.cycles[1]
+    assert abs(c31.multipliers[1] - 1) < 1e-3
+    A31 = curve.A[1]
+    stats = rk4_grid_summary(c31.orbit.X[0].copy(), np.array([A31 + 1e-5, A31 - 1e-5]),
+                             np.full(2, 3.1), LAM, 1.0, 0.01, 400000, 100000, 10)
+    assert stats[0, 1] - stats[0, 0] > 0.7
+    assert stats[1, 1] - stats[1, 0] < 1e-3

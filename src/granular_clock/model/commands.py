@@ -1,4 +1,4 @@
-"""``granular-clock model run | stability | bifurcation | cycles | phase-diagram | noise``.
+"""``granular-clock model run | stability | bifurcation | cycles | curves | phase-diagram | noise``.
 
 Each sub-command writes its figure (PNG) and data (JSON, CSV or NPZ) into
 ``--out DIR`` (default ``runs/model``) and, with ``--json``, prints a
@@ -123,7 +123,7 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
     import matplotlib.pyplot as plt
 
     from granular_clock.model.bifurcation import bifurcation_diagram
-    from granular_clock.plots.model import plot_bifurcation_diagram
+    from granular_clock.plots.model import plot_bifurcation_diagram, plot_cycle_periods
 
     diagram = bifurcation_diagram(args.R, args.lam, A_min=args.A_min, A_max=args.A_max,
                                   n_A=args.n_A, variant=args.variant,
@@ -135,8 +135,28 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    plot_bifurcation_diagram(diagram, ax)
+    if diagram.cycle_branches:
+        table = [{"branch": name, **row} for name, b in diagram.cycle_branches.items()
+                 for row in b.rows()]
+        with open(out / "bifurcation_cycles.csv", "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(table[0]))
+            writer.writeheader()
+            writer.writerows(table)
+        fig, axes = plt.subplots(1, 3, figsize=(17, 4.8))
+        plot_bifurcation_diagram(diagram, axes[0])
+        plot_bifurcation_diagram(diagram, axes[1])
+        lt = diagram.lower_transition
+        centre = lt.A if lt is not None else 0.5 * (diagram.A[0] + diagram.A[-1])
+        hopf_asym = [p.A for p in diagram.points if p.branch == "asymmetric" and p.kind == "hopf"]
+        right = max(hopf_asym + [centre + 0.005]) + 0.005
+        axes[1].set_xlim(centre - 0.005, right)
+        axes[1].set_title("zoom: where the cycle ends", fontsize=9)
+        axes[1].get_legend().remove()
+        plot_cycle_periods(diagram, axes[2])
+        axes[2].set_xlim(centre - 0.005, right)
+    else:
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        plot_bifurcation_diagram(diagram, ax)
     _save(fig, out / "bifurcation.png")
     _emit(args, diagram.to_dict(), out, "bifurcation")
     return 0
@@ -217,6 +237,49 @@ def cmd_cycles(args: argparse.Namespace) -> int:
                "nearest_fixed_point": nearest_fixed_point(branch, args.R, args.lam,
                                                           args.variant)}
     _emit(args, summary, out, "cycles")
+    return 0
+
+
+def cmd_curves(args: argparse.Namespace) -> int:
+    """Two-parameter curves (Hopf, pitchfork, fold of cycles) over the raster phase diagram."""
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from granular_clock.model.continuation import check_range
+    from granular_clock.model.equations import ModelParams
+    from granular_clock.model.two_parameter import two_parameter_diagram
+    from granular_clock.plots.model import plot_two_parameter
+
+    ModelParams(args.A_min, args.R, args.lam, args.variant)
+    check_range("A", args.A_min, args.A_max)
+    if args.variant != "relaxation":
+        from granular_clock.errors import UserInputError
+
+        raise UserInputError("model curves needs --variant relaxation (the printed sign has no "
+                             "stable symmetric state)")
+    if args.parameter == "R":
+        lo, hi, fixed, base = args.R_min, args.R_max, {"lam": args.lam}, args.R
+    else:
+        lo, hi, fixed, base = args.lam_min, args.lam_max, {"R": args.R}, args.lam
+    check_range(args.parameter, lo, hi)
+    ModelParams(1.0, lo if args.parameter == "R" else args.R,
+                lo if args.parameter == "lam" else args.lam)
+    if not lo <= base <= hi:
+        from granular_clock.errors import UserInputError
+
+        raise UserInputError(f"--{args.parameter} (where the fold is first found) must lie in "
+                             f"[{lo!r}, {hi!r}], got {base!r}")
+    values = np.unique(np.concatenate([np.linspace(lo, hi, args.n), [base]]))
+    raster_values = np.linspace(lo, hi, args.n_raster) if args.n_raster else None
+    diagram = two_parameter_diagram(args.parameter, values, fixed, (args.A_min, args.A_max),
+                                    base=base, raster_n_A=args.n_raster,
+                                    raster_values=raster_values)
+    out = _prepare(args)
+    name = f"curves_{args.parameter}"
+    fig, ax = plt.subplots(figsize=(7, 5))
+    plot_two_parameter(diagram, ax)
+    _save(fig, out / f"{name}.png")
+    _emit(args, diagram.to_dict(), out, name)
     return 0
 
 
@@ -347,6 +410,21 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--period-max", type=float, default=3000.0,
                    help="stop as a homoclinic approach once the period exceeds this")
     p.set_defaults(handler=cmd_cycles)
+
+    p = sub.add_parser("curves", help="two-parameter bifurcation curves over the phase diagram")
+    _common(p, A=None)
+    p.add_argument("--parameter", choices=("R", "lam"), default="R",
+                   help="the second parameter besides A (default R, at fixed --lam)")
+    p.add_argument("--R-min", type=float, default=0.5)
+    p.add_argument("--R-max", type=float, default=6.0)
+    p.add_argument("--lam-min", type=float, default=0.02)
+    p.add_argument("--lam-max", type=float, default=0.5)
+    p.add_argument("--A-min", type=float, default=0.8)
+    p.add_argument("--A-max", type=float, default=3.0)
+    p.add_argument("--n", type=int, default=23, help="values of the parameter on the curves")
+    p.add_argument("--n-raster", type=int, default=60,
+                   help="raster phase diagram n x n under the curves (0: none)")
+    p.set_defaults(handler=cmd_curves)
 
     p = sub.add_parser("phase-diagram", help="regimes in the (R, A) plane (Fig. 3b)")
     _common(p, A=None)

@@ -82,6 +82,8 @@ class CyclePoint:
         The discretised cycle.
     dp_ds : float
         Parameter component of the unit tangent.
+    tangent : Tangent or None
+        The unit tangent (direction of travel).
     """
 
     p: float
@@ -91,6 +93,7 @@ class CyclePoint:
     stable: bool
     orbit: Orbit = field(repr=False)
     dp_ds: float = float("nan")
+    tangent: Tangent | None = field(default=None, repr=False)
 
 
 @dataclass(frozen=True)
@@ -174,7 +177,7 @@ def _point(problem: Problem, orbit: Orbit, tangent: Tangent | None) -> CyclePoin
     amp = np.array([orbit.amplitude(i) for i in range(problem.dim)])
     stable = bool(np.all(np.abs(mu[1:]) < 1.0))
     return CyclePoint(orbit.p, orbit.T, amp, mu, stable, orbit,
-                      float("nan") if tangent is None else tangent.p)
+                      float("nan") if tangent is None else tangent.p, tangent)
 
 
 def _tests(pt: CyclePoint) -> NDArray[np.float64]:
@@ -201,14 +204,14 @@ def _resolved(problem: Problem, orbit: Orbit) -> bool:
     return bool(abs(multipliers(problem, orbit)[0] - 1.0) < MAX_TRIVIAL_ERROR)
 
 
-def _weight(orbit: Orbit) -> float:
+def weight(orbit: Orbit) -> float:
     """Weight of ``T`` in the arclength: relative changes of the period count."""
     return 1.0 / max(orbit.T, 1e-12) ** 2
 
 
 def _step(problem: Problem, orbit: Orbit, tangent: Tangent, h: float, tol: float
           ) -> tuple[Orbit, Tangent] | None:
-    w = _weight(orbit)
+    w = weight(orbit)
     pred = replace(orbit, X=orbit.X + h * tangent.X, T=orbit.T + h * tangent.T,
                    p=orbit.p + h * tangent.p)
     res = correct(problem, pred, orbit, predictor=pred, tangent=tangent, weight_T=w, tol=tol)
@@ -253,6 +256,7 @@ def continue_cycles(
     step: float = 0.02, max_step: float = 0.05, min_step: float = 1e-7, max_steps: int = 400,
     period_max: float = np.inf, amplitude_floor: float = 1e-6, max_intervals: int = 320,
     tol: float = 1e-10, detect: bool = True, max_failures: int = 10,
+    stop_on: tuple[str, ...] = (),
 ) -> CycleBranch:
     """Follow the branch through ``orbit`` along ``tangent`` (pseudo-arclength).
 
@@ -281,6 +285,9 @@ def continue_cycles(
     max_failures : int
         Consecutive failed steps (each halves the step) before the branch ends as
         ``"failed"``.
+    stop_on : tuple of str
+        Kinds of special points (``"LPC"``, ``"PD"``, ``"NS"``) after which to stop
+        (``end`` is then that kind).
     """
     if not p_min < p_max:
         raise UserInputError(f"{problem.name} range must satisfy min < max, got "
@@ -328,6 +335,9 @@ def continue_cycles(
                             continue  # not located on a complex pair of modulus 1
                     special.append(SpecialPoint(kind, sp, len(points) - 1))
         points.append(pt)
+        if any(sp.kind in stop_on for sp in special):
+            end = next(sp.kind for sp in special if sp.kind in stop_on)
+            break
         tests = new_tests
         # move the mesh to where the new cycle bends, carry the tangent along
         mesh = adapted_mesh(new)
@@ -439,12 +449,12 @@ def start_from_hopf(problem: Problem, x0: NDArray[np.float64], p0: float, *,
     v /= np.sqrt(base.inner(v, v))
     t0 = Tangent(v, 0.0, 0.0)
     pred = replace(base, X=base.X + amplitude * v)
-    res = correct(problem, pred, pred, predictor=pred, tangent=t0, weight_T=_weight(base),
+    res = correct(problem, pred, pred, predictor=pred, tangent=t0, weight_T=weight(base),
                   tol=tol)
     if not res.converged:
         raise UserInputError(f"the first cycle from the Hopf point at {problem.name}={p0!r} did "
                              f"not converge (residual {res.residual:.3g})")
-    t1 = tangent_at(problem, res.orbit, t0, weight_T=_weight(res.orbit))
+    t1 = tangent_at(problem, res.orbit, t0, weight_T=weight(res.orbit))
     return res.orbit, t1
 
 
@@ -517,7 +527,7 @@ def start_from_integration(problem: Problem, y0: NDArray[np.float64], p: float, 
     if not res.converged or defect(problem, res.orbit) > MAX_DEFECT:
         raise UserInputError(f"the cycle found by integration at {problem.name}={p!r} did not "
                              f"converge under collocation with {n_intervals} intervals")
-    t = tangent_at(problem, res.orbit, None, weight_T=_weight(res.orbit))
+    t = tangent_at(problem, res.orbit, None, weight_T=weight(res.orbit))
     if np.sign(t.p) != np.sign(direction):
         t = t.flipped()
     return res.orbit, t

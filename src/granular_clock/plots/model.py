@@ -91,6 +91,67 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
     return ax
 
 
+def plot_cycle_periods(diagram: Any, ax: Any = None) -> Any:
+    """Periods of the continued cycle branches against ``A`` (log scale; solid stable,
+    dotted unstable), special points as stars, Hopf points of the fixed points as lines."""
+    ax = _axes(ax)
+    for name, colour in (("symmetric", "C0"), ("asymmetric", "C4")):
+        br = getattr(diagram, "cycle_branches", {}).get(name)
+        if br is None:
+            continue
+        st = br.stable
+        ax.plot(br.p, np.where(st, br.T, np.nan), "-", color=colour, lw=1.5,
+                label=f"from the {name} Hopf point, stable")
+        ax.plot(br.p, np.where(~st, br.T, np.nan), ":", color=colour, lw=1.5,
+                label=f"from the {name} Hopf point, unstable")
+        for sp in br.special:
+            ax.plot([sp.point.p], [sp.point.T], "k*", ms=7)
+            ax.annotate(f"{sp.kind} {sp.point.p:.6f}", (sp.point.p, sp.point.T), fontsize=6)
+    for p in diagram.points:
+        ax.axvline(p.A, color="0.8", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xlabel("A")
+    ax.set_ylabel("period")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
+    """Two-parameter curves over the raster phase diagram (regimes from the Fig. 1a start),
+    codimension-two points as black diamonds."""
+    from matplotlib.colors import ListedColormap
+
+    ax = _axes(ax)
+    cmap = ListedColormap(["#d9e8f5", "#f6c85f", "#b0b0b0"])
+    if diagram.raster is not None:
+        q = np.asarray(diagram.raster["q"])
+        A = np.asarray(diagram.raster["A"])
+        dq, dA = q[1] - q[0], A[1] - A[0]
+        ax.imshow(np.asarray(diagram.raster["regime"]), origin="lower", aspect="auto", cmap=cmap,
+                  vmin=-0.5, vmax=2.5, interpolation="nearest",
+                  extent=(q[0] - dq / 2, q[-1] + dq / 2, A[0] - dA / 2, A[-1] + dA / 2))
+        for code, name in enumerate(("homogeneous", "periodic", "asymmetric")):
+            ax.fill_between([], [], color=cmap(code), label=name)
+    styles = {"hopf-symmetric": ("k-", "Hopf, symmetric state"),
+              "pitchfork-symmetric": ("C3-", "pitchfork, symmetric state"),
+              "hopf-asymmetric": ("C4--", "Hopf, asymmetric states"),
+              "LPC": ("C0-", "fold of cycles")}
+    for c in diagram.curves:
+        style, label = styles.get(c.kind.rsplit("-", 1)[0] if c.kind[-1].isdigit() else c.kind,
+                                  ("C7:", c.kind))
+        if c.q:
+            ax.plot(c.q, c.A, style, lw=1.6, label=label)
+    for pt in diagram.codim2:
+        ax.plot([pt["q"]], [pt["A"]], "kD", ms=5)
+        ax.annotate("/".join(pt["curves"]), (pt["q"], pt["A"]), fontsize=6)
+    fixed = ", ".join(f"{k}={v:g}" for k, v in diagram.fixed.items())
+    ax.set_xlabel(diagram.parameter)
+    ax.set_ylabel("A")
+    ax.set_title(f"bifurcation curves, {fixed}", fontsize=9)
+    ax.legend(fontsize=6, loc="upper left")
+    return ax
+
+
 def plot_cycle_branch(branch: Any, axes: Any) -> Any:
     """A cycle branch: amplitude of ``n`` and period against ``A`` (solid stable, dotted
     unstable), special points (LPC, PD, NS) as stars.  ``axes``: two Axes."""
