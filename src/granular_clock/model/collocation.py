@@ -292,10 +292,14 @@ def _lu(A):  # noqa: ANN001, ANN202
 
 @dataclass(frozen=True)
 class NewtonResult:
+    """Outcome of :func:`correct`; ``lu`` is the factorised matrix of the last iteration
+    (with the arclength row it gives the branch's tangent, :func:`tangent_from_lu`)."""
+
     orbit: Orbit
     converged: bool
     iterations: int
     residual: float
+    lu: object = None
 
 
 def correct(
@@ -340,7 +344,8 @@ def correct(
         if it >= 3 and res > previous:  # Newton is diverging: give up early
             return NewtonResult(orbit, False, it, res)
         try:
-            du = _lu(A).solve(-G)
+            lu = _lu(A)
+            du = lu.solve(-G)
         except RuntimeError:  # singular matrix
             return NewtonResult(orbit, False, it, res)
         n = orbit.X.size
@@ -350,7 +355,7 @@ def correct(
         if not np.isfinite(step) or orbit.T <= 0:
             return NewtonResult(orbit, False, it, np.inf)
         if step < tol:
-            return NewtonResult(orbit, True, it, res)
+            return NewtonResult(orbit, True, it, res, lu)
     return NewtonResult(orbit, False, max_iter, res)
 
 
@@ -373,6 +378,24 @@ def tangent_at(problem: Problem, orbit: Orbit, previous: Tangent | None, *,
     rhs[-1] = 1.0
     v = _lu(A).solve(rhs)
     n = orbit.X.size
+    t = Tangent(v[:n].reshape(orbit.X.shape), float(v[n]), float(v[n + 1]))
+    norm = np.sqrt(orbit.inner(t.X, t.X) + weight_T * t.T**2 + t.p**2)
+    return Tangent(t.X / norm, t.T / norm, t.p / norm)
+
+
+def tangent_from_lu(orbit: Orbit, lu: object, *, weight_T: float = 1.0) -> Tangent:
+    """Unit tangent from the last Newton matrix of a pseudo-arclength :func:`correct`.
+
+    That matrix is the linearised collocation, the phase condition against the
+    step's reference cycle and the row of the previous tangent: solving it with
+    right-hand side ``e_last`` gives the tangent of the branch, oriented along the
+    previous one (the same system as :func:`tangent_at` but for the phase
+    reference, and without a second factorisation).
+    """
+    n = orbit.X.size
+    rhs = np.zeros(n + 2)
+    rhs[-1] = 1.0
+    v = lu.solve(rhs)  # type: ignore[attr-defined]
     t = Tangent(v[:n].reshape(orbit.X.shape), float(v[n]), float(v[n + 1]))
     norm = np.sqrt(orbit.inner(t.X, t.X) + weight_T * t.T**2 + t.p**2)
     return Tangent(t.X / norm, t.T / norm, t.p / norm)

@@ -52,6 +52,7 @@ from granular_clock.model.collocation import (
     orbit_from_samples,
     remesh,
     tangent_at,
+    tangent_from_lu,
 )
 
 #: A converged cycle whose defect (relative residual between collocation points) is
@@ -217,7 +218,7 @@ def _step(problem: Problem, orbit: Orbit, tangent: Tangent, h: float, tol: float
     res = correct(problem, pred, orbit, predictor=pred, tangent=tangent, weight_T=w, tol=tol)
     if not res.converged:
         return None
-    return res.orbit, tangent_at(problem, res.orbit, tangent, weight_T=w)
+    return res.orbit, tangent_from_lu(res.orbit, res.lu, weight_T=w)
 
 
 def _locate(problem: Problem, orbit: Orbit, tangent: Tangent, h: float, which: int,

@@ -123,7 +123,7 @@ def asymmetric_hopf_curve(parameter: str, values: NDArray[np.float64], fixed: di
 
 
 def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, float],
-               start: CyclePoint) -> Curve:
+               start: CyclePoint, *, max_halvings: int = 6) -> Curve:
     """The fold of cycles followed along ``values`` (in order) from ``start``.
 
     Parameters
@@ -134,37 +134,55 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
     At each new ``q`` the previous fold's cycle is the predictor and its tangent
     (``dp/ds = 0``: along the cycle's critical direction) the arclength direction:
     the corrector then frees ``A`` and lands next to the new fold, which is located
-    by continuing a few small steps in ``A`` (one way, then the other).
+    by continuing a few small steps in ``A`` (one way, then the other).  Where that
+    fails the step in ``q`` is halved (``max_halvings`` times in all), so the curve
+    gets within ``step / 2^max_halvings`` of where the fold stops being found.
     """
     curve = Curve("LPC")
     point = start
-    for q in values:
-        R, lam = _rl(parameter, float(q), fixed)
-        problem = model_problem(R, lam)
-        orbit, tangent = point.orbit, point.tangent
-        w = weight(orbit)
-        res = correct(problem, orbit, orbit, predictor=orbit, tangent=tangent, weight_T=w,
-                      max_iter=20)
-        if not res.converged:
-            break
-        t = tangent_at(problem, res.orbit, tangent, weight_T=w)
-        found = None
-        for direction in (t, t.flipped()):
-            br = continue_cycles(problem, res.orbit, direction, p_min=res.orbit.p - 0.1,
-                                 p_max=res.orbit.p + 0.1, step=2e-4, max_step=2e-3,
-                                 max_steps=25, stop_on=("LPC",))
-            lpc = [s for s in br.special if s.kind == "LPC"]
-            if lpc:
-                found = lpc[0].point
-                break
+    targets = [float(q) for q in values]
+    current = targets[0]
+    k = 0
+    halvings = 0
+    while k < len(targets):
+        q = targets[k]
+        found = _next_fold(parameter, q, fixed, point)
         if found is None:
-            break
-        curve.q.append(float(q))
+            # the fold may still exist part of the way: halve the step (up to 6 times)
+            if halvings >= max_halvings or k == 0:
+                break
+            targets.insert(k, 0.5 * (current + q))
+            halvings += 1
+            continue
+        curve.q.append(q)
         curve.A.append(found.p)
         curve.extra.append({"period": found.T, "amplitude_n": float(found.amplitude[0])})
         curve.cycles.append(found)
-        point = found
+        point, current = found, q
+        k += 1
     return curve
+
+
+def _next_fold(parameter: str, q: float, fixed: dict[str, float], point: CyclePoint
+               ) -> CyclePoint | None:
+    """The fold at ``q`` from the fold ``point`` at a nearby ``q`` (see :func:`fold_curve`)."""
+    R, lam = _rl(parameter, q, fixed)
+    problem = model_problem(R, lam)
+    orbit, tangent = point.orbit, point.tangent
+    w = weight(orbit)
+    res = correct(problem, orbit, orbit, predictor=orbit, tangent=tangent, weight_T=w,
+                  max_iter=20)
+    if not res.converged:
+        return None
+    t = tangent_at(problem, res.orbit, tangent, weight_T=w)
+    for direction in (t, t.flipped()):
+        br = continue_cycles(problem, res.orbit, direction, p_min=res.orbit.p - 0.1,
+                             p_max=res.orbit.p + 0.1, step=2e-4, max_step=2e-3,
+                             max_steps=25, stop_on=("LPC",))
+        lpc = [s for s in br.special if s.kind == "LPC"]
+        if lpc:
+            return lpc[0].point
+    return None
 
 
 def crossings(curves: list[Curve]) -> list[dict[str, object]]:

@@ -60,7 +60,8 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
         br = getattr(diagram, "cycle_branches", {}).get(name)
         if br is None:
             continue
-        centre = np.array([c.orbit.X[:, 0].mean() for c in br.points])
+        centre = np.array([0.5 * (c.orbit.X[:, 0].max() + c.orbit.X[:, 0].min())
+                           for c in br.points])
         centre = 0.5 if name == "symmetric" else centre
         amp_b = br.amplitude[:, 0]
         st = br.stable
@@ -132,6 +133,8 @@ def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
                   extent=(q[0] - dq / 2, q[-1] + dq / 2, A[0] - dA / 2, A[-1] + dA / 2))
         for code, name in enumerate(("homogeneous", "periodic", "asymmetric")):
             ax.fill_between([], [], color=cmap(code), label=name)
+        ax.set_ylim(A[0] - dA / 2, A[-1] + dA / 2)
+        ax.set_xlim(q[0] - dq / 2, q[-1] + dq / 2)
     styles = {"hopf-symmetric": ("k-", "Hopf, symmetric state"),
               "pitchfork-symmetric": ("C3-", "pitchfork, symmetric state"),
               "hopf-asymmetric": ("C4--", "Hopf, asymmetric states"),
