@@ -269,8 +269,10 @@ def cmd_curves(args: argparse.Namespace) -> int:
 
         raise UserInputError(f"--{args.parameter} (where the fold is first found) must lie in "
                              f"[{lo!r}, {hi!r}], got {base!r}")
-    values = np.unique(np.concatenate([np.linspace(lo, hi, args.n), [base]]))
-    raster_values = np.linspace(lo, hi, args.n_raster) if args.n_raster else None
+    # lam sets the slow time scale (periods ~ 1/lam): sample it geometrically
+    spaced = np.geomspace if args.parameter == "lam" else np.linspace
+    values = np.unique(np.concatenate([spaced(lo, hi, args.n), [base]]))
+    raster_values = spaced(lo, hi, args.n_raster) if args.n_raster else None
     diagram = two_parameter_diagram(args.parameter, values, fixed, (args.A_min, args.A_max),
                                     base=base, raster_n_A=args.n_raster,
                                     raster_values=raster_values)

@@ -123,7 +123,7 @@ def asymmetric_hopf_curve(parameter: str, values: NDArray[np.float64], fixed: di
 
 
 def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, float],
-               start: CyclePoint, *, max_halvings: int = 6) -> Curve:
+               start: CyclePoint, *, max_halvings: int = 7) -> Curve:
     """The fold of cycles followed along ``values`` (in order) from ``start``.
 
     Parameters
@@ -135,8 +135,9 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
     (``dp/ds = 0``: along the cycle's critical direction) the arclength direction:
     the corrector then frees ``A`` and lands next to the new fold, which is located
     by continuing a few small steps in ``A`` (one way, then the other).  Where that
-    fails the step in ``q`` is halved (``max_halvings`` times in all), so the curve
-    gets within ``step / 2^max_halvings`` of where the fold stops being found.
+    fails the step in ``q`` is halved (up to ``max_halvings`` times per step), so
+    the curve gets within ``step / 2^max_halvings`` of where the fold stops being
+    found.
     """
     curve = Curve("LPC")
     point = start
@@ -148,7 +149,8 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
         q = targets[k]
         found = _next_fold(parameter, q, fixed, point)
         if found is None:
-            # the fold may still exist part of the way: halve the step (up to 6 times)
+            # the fold may still exist part of the way: halve the step (up to
+            # max_halvings times for each step)
             if halvings >= max_halvings or k == 0:
                 break
             targets.insert(k, 0.5 * (current + q))
@@ -160,6 +162,7 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
         curve.cycles.append(found)
         point, current = found, q
         k += 1
+        halvings = 0
     return curve
 
 

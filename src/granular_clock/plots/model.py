@@ -119,7 +119,7 @@ def plot_cycle_periods(diagram: Any, ax: Any = None) -> Any:
 
 def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
     """Two-parameter curves over the raster phase diagram (regimes from the Fig. 1a start),
-    codimension-two points as black diamonds."""
+    codimension-two points as black diamonds; ``lam`` on a log axis."""
     from matplotlib.colors import ListedColormap
 
     ax = _axes(ax)
@@ -127,14 +127,18 @@ def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
     if diagram.raster is not None:
         q = np.asarray(diagram.raster["q"])
         A = np.asarray(diagram.raster["A"])
-        dq, dA = q[1] - q[0], A[1] - A[0]
-        ax.imshow(np.asarray(diagram.raster["regime"]), origin="lower", aspect="auto", cmap=cmap,
-                  vmin=-0.5, vmax=2.5, interpolation="nearest",
-                  extent=(q[0] - dq / 2, q[-1] + dq / 2, A[0] - dA / 2, A[-1] + dA / 2))
+
+        def edges(c: np.ndarray) -> np.ndarray:  # cell edges around (possibly uneven) centres
+            mid = 0.5 * (c[1:] + c[:-1])
+            return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+        qe, Ae = edges(q), edges(A)
+        ax.pcolormesh(qe, Ae, np.asarray(diagram.raster["regime"]), cmap=cmap, vmin=-0.5,
+                      vmax=2.5, shading="flat")
         for code, name in enumerate(("homogeneous", "periodic", "asymmetric")):
             ax.fill_between([], [], color=cmap(code), label=name)
-        ax.set_ylim(A[0] - dA / 2, A[-1] + dA / 2)
-        ax.set_xlim(q[0] - dq / 2, q[-1] + dq / 2)
+        ax.set_ylim(Ae[0], Ae[-1])
+        ax.set_xlim(qe[0], qe[-1])
     styles = {"hopf-symmetric": ("k-", "Hopf, symmetric state"),
               "pitchfork-symmetric": ("C3-", "pitchfork, symmetric state"),
               "hopf-asymmetric": ("C4--", "Hopf, asymmetric states"),
@@ -147,6 +151,8 @@ def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
     for pt in diagram.codim2:
         ax.plot([pt["q"]], [pt["A"]], "kD", ms=5)
         ax.annotate("/".join(pt["curves"]), (pt["q"], pt["A"]), fontsize=6)
+    if diagram.parameter == "lam":
+        ax.set_xscale("log")
     fixed = ", ".join(f"{k}={v:g}" for k, v in diagram.fixed.items())
     ax.set_xlabel(diagram.parameter)
     ax.set_ylabel("A")
