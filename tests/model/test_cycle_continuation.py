@@ -7,12 +7,12 @@ Known answers:
   non-trivial multiplier ``exp(2 pi * 2 rho (b2 - 2 rho))``; the two branches meet in a
   fold of cycles at ``b1 = -b2^2/4``, ``rho = b2/2``, where that multiplier is 1;
 - a planar system with a **homoclinic orbit** at ``mu = 0``:
-  ``x' = y, y' = x - x^2 + y (mu + H)``, ``H = y^2/2 - x^2/2 + x^3/3``.  Since
-  ``dH/dt = y^2 (mu + H)`` the level ``H = -mu`` is invariant: the cycles are the
-  closed levels ``-1/6 < H < 0`` (born in a Hopf point at ``(1, 0)``, ``mu = 1/6``),
-  their period is an elliptic integral (quadrature below), and as ``mu -> 0`` they
-  approach the loop ``H = 0`` of the saddle ``(0, 0)`` (eigenvalues +-1), so
-  ``T = ln(1/mu) + const + o(1)``.
+  ``x' = C y, y' = C (x - x^2 + y (mu + H))``, ``H = y^2/2 - x^2/2 + x^3/3``, ``C = 2``.
+  Since ``dH/dt = C y^2 (mu + H)`` the level ``H = -mu`` is invariant: the cycles are
+  the closed levels ``-1/6 < H < 0`` (born in a Hopf point at ``(1, 0)``,
+  ``mu = 1/6``), their period is an elliptic integral over ``C`` (quadrature below),
+  and as ``mu -> 0`` they approach the loop ``H = 0`` of the saddle ``(0, 0)``
+  (eigenvalues ``+-C``), so ``T = (1/C) ln(1/mu) + const + o(1)``.
 """
 
 import numpy as np
@@ -56,9 +56,14 @@ def energy(X, Y):
     return Y * Y / 2 - X * X / 2 + X**3 / 3
 
 
+#: time scale of the loop system: the field is multiplied by C, so the saddle's
+#: eigenvalues are +-C and the law's slope b = 1/C (not 1, which is its own inverse)
+C = 2.0
+
+
 def loop_f(x, mu):
     X, Y = x[..., 0], x[..., 1]
-    return np.stack([Y, X - X * X + Y * (mu + energy(X, Y))], -1)
+    return C * np.stack([Y, X - X * X + Y * (mu + energy(X, Y))], -1)
 
 
 def loop_fx(x, mu):
@@ -67,7 +72,7 @@ def loop_fx(x, mu):
     J[..., 0, 1] = 1.0
     J[..., 1, 0] = 1 - 2 * X + Y * (X * X - X)
     J[..., 1, 1] = mu + energy(X, Y) + Y * Y
-    return J
+    return C * J
 
 
 def level_period(h):
@@ -128,25 +133,25 @@ def test_homoclinic_approach_recovers_the_logarithmic_period_law():
     mu = 0.  Checks: the branch ends as a homoclinic approach; each period equals the
     exact one of the level H = -mu to 1e-6 relative where mu > 1e-6 (below that T(mu)
     is ill-conditioned: dT/dmu = -1/mu turns a round-off of 1e-15 in mu into 1e-9/mu
-    in T); the fitted law T = b ln(1/(mu - mu*)) has b = 1/lambda_u = 1 within 1 %
+    in T); the fitted law T = b ln(1/(mu - mu*)) has b = 1/lambda_u = 1/C within 1 %
     (the o(1) correction of the law over the fitted range 1e-9 < mu < 1e-4 is below
     0.1 %) and mu* = 0 within 1e-7."""
     problem = Problem(loop_f, loop_fx, 2, "mu")
     orbit, tangent = start_from_hopf(problem, np.array([1.0, 0.0]), 1 / 6, n_intervals=40)
     branch = continue_cycles(problem, orbit, tangent, p_min=-0.1, p_max=0.5, step=0.02,
-                             max_step=0.05, period_max=25.0)
+                             max_step=0.05, period_max=25.0 / C)
     assert branch.end == "homoclinic"
     assert np.all(np.diff(branch.T) > 0)
     checked = 0
     for c in branch.points:
         if c.p > 1e-6:
-            assert c.T == pytest.approx(level_period(-c.p), rel=1e-6), c.p
+            assert c.T == pytest.approx(level_period(-c.p) / C, rel=1e-6), c.p
             checked += 1
     assert checked >= 10
     fit = branch.homoclinic
-    assert fit["b"] == pytest.approx(1.0, rel=0.01)
+    assert fit["b"] == pytest.approx(1.0 / C, rel=0.01)
     assert abs(fit["p_star"]) < 1e-7
-    assert not any(c.stable for c in branch.points)  # dH/dt = y^2 (mu + H): repelling levels
+    assert not any(c.stable for c in branch.points)  # dH/dt = C y^2 (mu + H): repelling
 
 
 # ----------------------------------------------------------------------------- the model
