@@ -383,6 +383,9 @@ class Run:
         self._unwritten_changes: list[dict[str, Any]] = []
         self._writer = None
         self._stop = False
+        #: Wall seconds a call into the compiled loop aims at (the live view asks
+        #: for shorter calls, to draw 25 frames a second).
+        self.call_seconds = CALL_SECONDS
 
     # -- composing ---------------------------------------------------------------------
     def add(self, operation: Any) -> Any:
@@ -446,6 +449,12 @@ class Run:
             if saved.checkpoint is None or saved.checkpoint_meta is None:
                 raise FileFormatError(f"{str(self.source)!r} holds no checkpoint to resume from")
             _check_resumable(saved.config, config, self.source)
+            if saved.attrs.get("changes"):
+                raise UserInputError(
+                    f"cannot resume {str(self.source)!r}: its simulation was changed while "
+                    "it ran (the history lists the changes), so its configuration no longer "
+                    "describes it; start a new run from its final state with --initial-state"
+                )
             sim = Simulation(config, state=saved.checkpoint)
             _check_extends(config, sim, self.source)
             meta = saved.checkpoint_meta
@@ -600,7 +609,7 @@ class Run:
             ) from exc
 
     def _loop(self) -> RunResult:
-        from granular_clock.md.triggers import NEVER_COLLISIONS
+        from granular_clock.md.triggers import NEVER_COLLISIONS, Trigger
 
         config, sim = self.config, self.sim
         t_end = math.inf if config.duration is None else config.duration
@@ -610,6 +619,11 @@ class Run:
         operations = sorted(self.operations, key=lambda op: op.priority)
         for op in operations:
             op.trigger.reset_wall(started)
+        # the triggers that stop the engine (the others are only asked after a call)
+        time_triggers = [op.trigger for op in operations
+                         if type(op.trigger).next_time is not Trigger.next_time]
+        collision_triggers = [op.trigger for op in operations
+                              if type(op.trigger).next_collisions is not Trigger.next_collisions]
         events = FIRST_CALL_EVENTS
         max_samples, max_frames = memory_budget(config)
         stopped_by = ""
@@ -628,8 +642,16 @@ class Run:
                 if self._stop:
                     stopped_by = "request"
                     break
-                target = min([t_end] + [op.trigger.next_time() for op in operations])
-                limit = min([budget] + [op.trigger.next_collisions() for op in operations])
+                target = t_end
+                for trigger in time_triggers:
+                    next_time = trigger.next_time()
+                    if next_time < target:
+                        target = next_time
+                limit = budget
+                for trigger in collision_triggers:
+                    next_count = trigger.next_collisions()
+                    if next_count < limit:
+                        limit = next_count
                 call_started = _time.perf_counter()
                 status = sim.step(max(target, sim.time), max_collisions=limit,
                                   max_events=events)
@@ -637,7 +659,7 @@ class Run:
                 if status != STOPPED_BY_TIME and status != STOPPED_BY_COLLISIONS:
                     # the whole budget was used: aim the next call at CALL_SECONDS
                     rate = events / max(now - call_started, 1e-6)
-                    events = int(min(max(rate * CALL_SECONDS, MIN_CALL_EVENTS),
+                    events = int(min(max(rate * self.call_seconds, MIN_CALL_EVENTS),
                                      MAX_CALL_EVENTS))
                 if self._writer is None and (
                         self.sampler.pending >= max_samples
