@@ -53,8 +53,30 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
     cyc_A = [r["A"] for r in rows if r["period"] is not None]
     amp = [r["amplitude_n"] for r in rows if r["period"] is not None]
     if cyc_A:
-        ax.plot(cyc_A, 0.5 + np.array(amp), "C0o", ms=3, label="cycle: 1/2 ± amplitude of n")
+        ax.plot(cyc_A, 0.5 + np.array(amp), "C0o", ms=3,
+                label="cycle by integration: 1/2 ± amplitude of n")
         ax.plot(cyc_A, 0.5 - np.array(amp), "C0o", ms=3)
+    for name, colour in (("symmetric", "C0"), ("asymmetric", "C4")):
+        br = getattr(diagram, "cycle_branches", {}).get(name)
+        if br is None:
+            continue
+        centre = np.array([0.5 * (c.orbit.X[:, 0].max() + c.orbit.X[:, 0].min())
+                           for c in br.points])
+        centre = 0.5 if name == "symmetric" else centre
+        amp_b = br.amplitude[:, 0]
+        st = br.stable
+        for sgn in (1, -1):
+            y = centre + sgn * amp_b
+            ax.plot(br.p, np.where(st, y, np.nan), "-", color=colour, lw=1.5)
+            ax.plot(br.p, np.where(~st, y, np.nan), ":", color=colour, lw=1.2)
+            if name == "asymmetric":  # the mirror cycles around the other asymmetric state
+                ax.plot(br.p, np.where(~st, 1 - y, np.nan), ":", color=colour, lw=1.2)
+        ax.plot([], [], ":", color=colour, label=f"cycles from the {name} Hopf point "
+                "(continuation; solid stable, dotted unstable)")
+        for sp in br.special:
+            ax.plot([sp.point.p], [0.5 + sp.point.amplitude[0] if name == "symmetric"
+                                   else centre[sp.index] + sp.point.amplitude[0]],
+                    "k*", ms=6)
     for p in diagram.points:
         ax.axvline(p.A, color="0.7", lw=0.8)
         ax.annotate(f"{p.kind}\n{p.A:.4f}", (p.A, 1.0), fontsize=6, ha="center", va="top")
@@ -68,6 +90,96 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
     ax.set_title(f"bifurcation diagram, R={diagram.R:g}, lam={diagram.lam:g}")
     ax.legend(fontsize=6, loc="center right")
     return ax
+
+
+def plot_cycle_periods(diagram: Any, ax: Any = None) -> Any:
+    """Periods of the continued cycle branches against ``A`` (log scale; solid stable,
+    dotted unstable), special points as stars, Hopf points of the fixed points as lines."""
+    ax = _axes(ax)
+    for name, colour in (("symmetric", "C0"), ("asymmetric", "C4")):
+        br = getattr(diagram, "cycle_branches", {}).get(name)
+        if br is None:
+            continue
+        st = br.stable
+        ax.plot(br.p, np.where(st, br.T, np.nan), "-", color=colour, lw=1.5,
+                label=f"from the {name} Hopf point, stable")
+        ax.plot(br.p, np.where(~st, br.T, np.nan), ":", color=colour, lw=1.5,
+                label=f"from the {name} Hopf point, unstable")
+        for sp in br.special:
+            ax.plot([sp.point.p], [sp.point.T], "k*", ms=7)
+            ax.annotate(f"{sp.kind} {sp.point.p:.6f}", (sp.point.p, sp.point.T), fontsize=6)
+    for p in diagram.points:
+        ax.axvline(p.A, color="0.8", lw=0.8)
+    ax.set_yscale("log")
+    ax.set_xlabel("A")
+    ax.set_ylabel("period")
+    ax.legend(fontsize=6)
+    return ax
+
+
+def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
+    """Two-parameter curves over the raster phase diagram (regimes from the Fig. 1a start),
+    codimension-two points as black diamonds; ``lam`` on a log axis."""
+    from matplotlib.colors import ListedColormap
+
+    ax = _axes(ax)
+    cmap = ListedColormap(["#d9e8f5", "#f6c85f", "#b0b0b0"])
+    if diagram.raster is not None:
+        q = np.asarray(diagram.raster["q"])
+        A = np.asarray(diagram.raster["A"])
+
+        def edges(c: np.ndarray) -> np.ndarray:  # cell edges around (possibly uneven) centres
+            mid = 0.5 * (c[1:] + c[:-1])
+            return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+        qe, Ae = edges(q), edges(A)
+        ax.pcolormesh(qe, Ae, np.asarray(diagram.raster["regime"]), cmap=cmap, vmin=-0.5,
+                      vmax=2.5, shading="flat")
+        for code, name in enumerate(("homogeneous", "periodic", "asymmetric")):
+            ax.fill_between([], [], color=cmap(code), label=name)
+        ax.set_ylim(Ae[0], Ae[-1])
+        ax.set_xlim(qe[0], qe[-1])
+    styles = {"hopf-symmetric": ("k-", "Hopf, symmetric state"),
+              "pitchfork-symmetric": ("C3-", "pitchfork, symmetric state"),
+              "hopf-asymmetric": ("C4--", "Hopf, asymmetric states"),
+              "LPC": ("C0-", "fold of cycles")}
+    for c in diagram.curves:
+        style, label = styles.get(c.kind.rsplit("-", 1)[0] if c.kind[-1].isdigit() else c.kind,
+                                  ("C7:", c.kind))
+        if c.q:
+            ax.plot(c.q, c.A, style, lw=1.6, label=label)
+    for pt in diagram.codim2:
+        ax.plot([pt["q"]], [pt["A"]], "kD", ms=5)
+        ax.annotate("/".join(pt["curves"]), (pt["q"], pt["A"]), fontsize=6)
+    if diagram.parameter == "lam":
+        ax.set_xscale("log")
+    fixed = ", ".join(f"{k}={v:g}" for k, v in diagram.fixed.items())
+    ax.set_xlabel(diagram.parameter)
+    ax.set_ylabel("A")
+    ax.set_title(f"bifurcation curves, {fixed}", fontsize=9)
+    ax.legend(fontsize=6, loc="upper left")
+    return ax
+
+
+def plot_cycle_branch(branch: Any, axes: Any) -> Any:
+    """A cycle branch: amplitude of ``n`` and period against ``A`` (solid stable, dotted
+    unstable), special points (LPC, PD, NS) as stars.  ``axes``: two Axes."""
+    ax_a, ax_t = axes
+    st = branch.stable
+    for ax, y, label in ((ax_a, branch.amplitude[:, 0], "amplitude of n"),
+                         (ax_t, branch.T, "period")):
+        ax.plot(branch.p, np.where(st, y, np.nan), "C0-", lw=1.5, label="stable")
+        ax.plot(branch.p, np.where(~st, y, np.nan), "C3:", lw=1.5, label="unstable")
+        for sp in branch.special:
+            v = sp.point.amplitude[0] if ax is ax_a else sp.point.T
+            ax.plot([sp.point.p], [v], "k*", ms=7)
+            ax.annotate(f"{sp.kind} {sp.point.p:.6f}", (sp.point.p, v), fontsize=7)
+        ax.set_xlabel(branch.parameter)
+        ax.set_ylabel(label)
+    ax_t.set_yscale("log")
+    ax_a.legend(fontsize=7)
+    ax_a.set_title(f"cycle branch (end: {branch.end})", fontsize=9)
+    return axes
 
 
 def plot_phase_diagram(diagram: Any, ax: Any = None) -> Any:
