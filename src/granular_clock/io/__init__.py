@@ -2,11 +2,13 @@
 
 :func:`write_run` writes a run file atomically, :func:`read_run` reads it back
 into a :class:`RunData`, :func:`open_timeseries` gives its time series as an
-:mod:`xarray` dataset and :func:`write_xyz` exports snapshots as extended XYZ
-(OVITO).  The layout is documented in ``docs/files.md``.
+:mod:`xarray` dataset, and :func:`write_xyz` and :func:`write_gsd` export
+snapshots as extended XYZ (ASE, OVITO) and GSD (gsd, freud, OVITO, HOOMD-blue).
+The layout is documented in ``docs/files.md``.
 """
 
 from granular_clock.io.atomic import atomic_write
+from granular_clock.io.gsdfile import write_gsd
 from granular_clock.io.runfile import (
     FORMAT,
     FORMAT_VERSION,
@@ -27,5 +29,6 @@ __all__ = [
     "read_root_attrs",
     "read_run",
     "write_run",
+    "write_gsd",
     "write_xyz",
 ]

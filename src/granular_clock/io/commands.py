@@ -15,7 +15,7 @@ from typing import Any
 
 from granular_clock.errors import UserInputError
 
-EXPORT_FORMATS = ("xyz",)
+EXPORT_FORMATS = ("xyz", "gsd")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -32,7 +32,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     export = subparsers.add_parser(
         "export",
-        help="export a run's snapshots (e.g. extended XYZ for OVITO)",
+        help="export a run's snapshots (extended XYZ for ASE/OVITO, GSD for freud/OVITO)",
         description="Write a run's snapshots (or its final state if it has none) "
         "in another format.",
     )
@@ -41,13 +41,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--format", choices=EXPORT_FORMATS, default="xyz", help="output format (default xyz)"
     )
     export.add_argument(
-        "--out", type=Path, default=None, metavar="FILE", help="output file (default RUN.xyz)"
+        "--out", type=Path, default=None, metavar="FILE",
+        help="output file (default RUN.xyz or RUN.gsd)",
     )
     export.add_argument(
         "--every", type=int, default=1, metavar="K", help="write one snapshot in K (default 1)"
     )
     export.add_argument("--overwrite", action="store_true",
                         help="replace an existing output file (otherwise refused)")
+    export.add_argument("--json", action="store_true",
+                        help="print a JSON summary of what was written instead")
     export.set_defaults(handler=export_command)
 
 
@@ -156,7 +159,16 @@ def info_command(args: argparse.Namespace) -> int:
 
 
 def export_command(args: argparse.Namespace) -> int:
-    """Handler of ``granular-clock export``."""
+    """Handler of ``granular-clock export``.
+
+    ``--json`` prints one object: ``path`` (the file written), ``format``,
+    ``run`` (the run file), ``frames``, ``discs``, ``every``, ``t_first`` and
+    ``t_last`` (simulated times of the first and last frame written),
+    ``from_snapshots`` (false when the run had none and the final state was
+    written) and ``bytes`` (size of the file written).
+    """
+    from granular_clock.io.frames import xyz_frames
+    from granular_clock.io.gsdfile import write_gsd
     from granular_clock.io.runfile import read_run
     from granular_clock.io.xyz import write_xyz
 
@@ -164,14 +176,25 @@ def export_command(args: argparse.Namespace) -> int:
         raise UserInputError(f"--every must be a positive integer, got {args.every}")
     from granular_clock.io.preflight import check_output
 
-    out = args.out if args.out is not None else args.run.with_suffix(".xyz")
+    out = args.out if args.out is not None else args.run.with_suffix(f".{args.format}")
     if out.exists() and args.run.exists() and out.resolve() == args.run.resolve():
         raise UserInputError(f"--out {str(out)!r} would overwrite the run file")
     check_output(out, overwrite=args.overwrite)
     run = read_run(args.run)
+    writer = write_gsd if args.format == "gsd" else write_xyz
     try:
-        frames = write_xyz(run, out, every=args.every)
+        frames = writer(run, out, every=args.every)
     except OSError as exc:
         raise UserInputError(f"cannot write {str(out)!r}: {exc.strerror or exc}") from exc
+    if args.json:
+        times = [t for t, _, _ in xyz_frames(run, every=args.every)]
+        print(json.dumps({
+            "path": str(out), "format": args.format, "run": str(args.run), "frames": frames,
+            "discs": run.config.n_discs, "every": args.every,
+            "t_first": times[0], "t_last": times[-1],
+            "from_snapshots": run.snapshots is not None and len(run.snapshots["t"]) > 0,
+            "bytes": out.stat().st_size,
+        }, indent=2, sort_keys=True))
+        return 0
     print(f"wrote {frames} frame(s) of {run.config.n_discs} discs to {out}")
     return 0
