@@ -6,40 +6,122 @@ discs (:mod:`granular_clock.md`), the four-variable empirical model
 (:mod:`granular_clock.model`), signal analysis (:mod:`granular_clock.analysis`),
 files (:mod:`granular_clock.io`) and figures (:mod:`granular_clock.plots`).
 
+The names most work needs are here::
+
+    from granular_clock import SimulationConfig, simulate, open_run, analyze
+    result = simulate(SimulationConfig(gamma=0.58, duration=2000.0), out="run.h5")
+    analyze(open_run("run.h5"))["regime"]
+
+Importing the package is cheap and changes nothing in the process: each name
+below is imported from its module on first use (so ``import granular_clock``
+does not load numba, xarray or matplotlib), and no environment variable is
+set.  (numba's own cache is left to numba: ``docs/install.md`` says why
+and how the Makefile keeps it fresh.)
+
 Units throughout: lengths in small-disc diameters ``sigma1``, masses in ``m``,
 gravity ``g = 1``, so times are in ``sqrt(sigma1 / g)`` and energies in
-``m g sigma1``.
+``m g sigma1`` (:mod:`granular_clock.units` is a :mod:`pint` registry of them).
 """
 
-from __future__ import annotations
+import importlib as _importlib
+import typing as _typing
 
-import hashlib
-import os
-from pathlib import Path
+from granular_clock._version import __version__
 
-__version__ = "0.1.0"
+#: Public name -> module that defines it.
+_EXPORTS: dict[str, str] = {
+    # configuration
+    "SimulationConfig": "granular_clock.config",
+    "Species": "granular_clock.config",
+    "Partition": "granular_clock.config",
+    # the event-driven simulation
+    "Simulation": "granular_clock.md.simulation",
+    "simulate": "granular_clock.md.run",
+    "RunResult": "granular_clock.md.run",
+    "RunInterrupted": "granular_clock.md.run",
+    # files
+    "open_run": "granular_clock.io.runfile",
+    "read_run": "granular_clock.io.runfile",
+    "RunData": "granular_clock.io.runfile",
+    "open_timeseries": "granular_clock.io.runfile",
+    "write_xyz": "granular_clock.io.xyz",
+    "write_gsd": "granular_clock.io.gsdfile",
+    # analysis
+    "analyze": "granular_clock.analysis.runs",
+    "analyze_signal": "granular_clock.analysis.summary",
+    # the empirical model
+    "ModelParams": "granular_clock.model.equations",
+    "simulate_model": "granular_clock.model.integrate",
+    # notebooks
+    "ProgressBar": "granular_clock.progress",
+    # errors
+    "UserInputError": "granular_clock.errors",
+    "FileFormatError": "granular_clock.errors",
+}
+
+_SUBMODULES = ("analysis", "config", "errors", "io", "md", "model", "plots", "units")
+
+__all__ = [
+    "__version__",
+    "FileFormatError",
+    "ModelParams",
+    "Partition",
+    "ProgressBar",
+    "RunData",
+    "RunInterrupted",
+    "RunResult",
+    "Simulation",
+    "SimulationConfig",
+    "Species",
+    "UserInputError",
+    "analyze",
+    "analyze_signal",
+    "open_run",
+    "open_timeseries",
+    "read_run",
+    "simulate",
+    "simulate_model",
+    "write_gsd",
+    "write_xyz",
+    "analysis",
+    "config",
+    "errors",
+    "io",
+    "md",
+    "model",
+    "plots",
+    "units",
+]
+
+if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
+    from granular_clock import analysis, config, errors, io, md, model, plots, units
+    from granular_clock.analysis.runs import analyze
+    from granular_clock.analysis.summary import analyze_signal
+    from granular_clock.config import Partition, SimulationConfig, Species
+    from granular_clock.errors import FileFormatError, UserInputError
+    from granular_clock.io.gsdfile import write_gsd
+    from granular_clock.io.runfile import RunData, open_timeseries, read_run
+    from granular_clock.io.runfile import read_run as open_run
+    from granular_clock.io.xyz import write_xyz
+    from granular_clock.md.run import RunInterrupted, RunResult, simulate
+    from granular_clock.md.simulation import Simulation
+    from granular_clock.model.equations import ModelParams
+    from granular_clock.model.integrate import simulate_model
+    from granular_clock.progress import ProgressBar
 
 
-def _numba_cache_dir() -> None:
-    """Point numba's on-disk cache at a folder keyed by the source content.
-
-    ``cache=True`` does not notice edits to a kernel's callees in other files, so
-    stale machine code could survive an edit.  Keying the cache folder on a hash
-    of the ``md`` sources makes every edit a fresh cache.  A user-set
-    ``NUMBA_CACHE_DIR`` (the Makefile sets one) is respected.
-    """
-    if "NUMBA_CACHE_DIR" in os.environ:
-        return
-    here = Path(__file__).resolve().parent
-    digest = hashlib.sha1()
-    for path in sorted(here.rglob("*.py")):
-        digest.update(path.read_bytes())
-    base = Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache"))
-    os.environ["NUMBA_CACHE_DIR"] = str(
-        base / "granular_clock" / "numba" / digest.hexdigest()[:12]
-    )
+def __getattr__(name: str) -> object:
+    """Import a public name from its module on first use (PEP 562)."""
+    if name in _EXPORTS:
+        module = _importlib.import_module(_EXPORTS[name])
+        value = getattr(module, "read_run" if name == "open_run" else name)
+    elif name in _SUBMODULES:
+        value = _importlib.import_module(f"granular_clock.{name}")
+    else:
+        raise AttributeError(f"module 'granular_clock' has no attribute {name!r}")
+    globals()[name] = value
+    return value
 
 
-_numba_cache_dir()
-
-__all__ = ["__version__"]
+def __dir__() -> list[str]:
+    return sorted(set(__all__) | {"__version__"})

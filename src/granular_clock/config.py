@@ -546,6 +546,12 @@ class SimulationConfig:
         """Load a TOML file (see the module docstring for its layout)."""
         return cls.from_dict(read_toml(path))
 
+    def _repr_html_(self) -> str:
+        """The configuration as HTML tables (shown by notebooks)."""
+        from granular_clock.notebook import config_html
+
+        return config_html(self)
+
     def to_toml(self) -> str:
         """TOML text that :meth:`from_toml` reads back to an equal config."""
         lines = []

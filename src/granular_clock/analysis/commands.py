@@ -6,8 +6,6 @@ import argparse
 import json
 from typing import Any
 
-from granular_clock.errors import UserInputError
-
 
 def register(subparsers: Any) -> None:
     """Add the ``analyze`` sub-command."""
@@ -132,28 +130,13 @@ def cluster_summary(t, occupancy, species_names, t_min: float | None = None) -> 
 
 def analyze_command(args: argparse.Namespace) -> int:
     """Handler of ``granular-clock analyze``."""
-    from granular_clock.analysis.summary import analyze_signal
+    from granular_clock.analysis.runs import analyze
     from granular_clock.io import read_run
 
     run = read_run(args.run)
     series = run.timeseries
-    if "n_left" not in series:
-        raise UserInputError(f"run file '{args.run}' has no 'timeseries/n_left' to analyse")
-    result = analyze_signal(
-        series["t"],
-        series["n_left"],
-        temperature=series.get("temperature"),
-        mean_height=series.get("mean_height"),
-        species_names=run.species_names,
-        t_min=args.t_min,
-    )
-    result["run"] = {"path": str(args.run), "complete": run.complete, "gamma": run.config.gamma}
-    from granular_clock.io.commands import box_summary
-
-    result["box"] = box_summary(run.config)
-    if "occupancy" in series and run.config.n_compartments > 2:
-        result["clusters"] = cluster_summary(series["t"], series["occupancy"],
-                                             run.species_names, t_min=args.t_min)
+    result = analyze(run, t_min=args.t_min)
+    result["run"]["path"] = str(args.run)
     if args.plot:
         from granular_clock.analysis.figure import plot_signal_analysis
 

@@ -11,6 +11,7 @@ import time
 from pathlib import Path
 
 from granular_clock.errors import UserInputError
+from granular_clock.progress import ProgressBar
 
 #: flag name -> SimulationConfig field for the common parameters
 _FLAGS = {
@@ -238,38 +239,13 @@ def resume_config(args: argparse.Namespace, saved, source: Path):
     return file_config.replace(**changes)
 
 
-class TerminalProgress:
-    """A tqdm bar over simulated time (or collisions) with collisions/s and ETA.
+class TerminalProgress(ProgressBar):
+    """The terminal's bar: :class:`granular_clock.progress.ProgressBar` (``tqdm.auto``,
+    so the text bar on a terminal).
 
     A resumed run's bar starts at the saved state (tqdm's ``initial``), so its
     rate and ETA count this session's work only.
     """
-
-    def __init__(self, config, start_time: float = 0.0, start_collisions: int = 0) -> None:
-        from tqdm import tqdm
-
-        self.by_time = config.duration is not None
-        total = config.duration if self.by_time else config.collisions
-        self.bar = tqdm(total=total, unit="t" if self.by_time else "coll",
-                        initial=start_time if self.by_time else start_collisions,
-                        unit_scale=not self.by_time, dynamic_ncols=True,
-                        bar_format="{l_bar}{bar}| {n:.0f}/{total:.0f} [{elapsed}<{remaining}"
-                        "{postfix}]")
-        self.last_collisions = start_collisions
-        self.last_wall = time.perf_counter()
-
-    def __call__(self, t: float, collisions: int) -> None:
-        now = time.perf_counter()
-        if now - self.last_wall > 0.5:
-            rate = (collisions - self.last_collisions) / (now - self.last_wall)
-            self.bar.set_postfix_str(f"{rate:,.0f} coll/s, {collisions:,} coll", refresh=False)
-            self.last_collisions = collisions
-            self.last_wall = now
-        value = t if self.by_time else collisions
-        self.bar.update(value - self.bar.n)
-
-    def close(self) -> None:
-        self.bar.close()
 
 
 class LogProgress:
