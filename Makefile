@@ -1,6 +1,9 @@
 # Two commands do everything on a fresh machine with Python 3.11 and make:
 #   make run   -- create .venv/, install, run the main job on built-in defaults
-#   make test  -- the same set-up, then lint and the whole test suite
+#   make test  -- the same set-up, then lint, type check and the whole test suite
+# More: make docs (reference docs, warnings as errors), make typecheck,
+#   make smoke PY=3.12 (a venv of that Python with the package alone, and the
+#   quick subset SMOKE_TESTS; docs/install.md)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV := .venv
 BIN := $(VENV)/bin
@@ -11,12 +14,13 @@ SRC_HASH := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) 2>/dev/null | 
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(SRC_HASH)
 export MPLBACKEND := Agg
 
-.PHONY: run test lint bench mutants clean
+.PHONY: run test lint typecheck docs smoke bench mutants clean
 
-$(STAMP): pyproject.toml
+# every install is pinned by constraints.txt (pyproject.toml holds the ranges)
+$(STAMP): pyproject.toml constraints.txt
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip==25.3
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
 run: $(STAMP)
@@ -26,7 +30,30 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks mutation
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
+
+typecheck: $(STAMP)
+	$(BIN)/mypy
+
+docs: $(STAMP)
+	$(BIN)/mkdocs build --strict --site-dir runs/site
+
+# The quick subset run on the other supported Pythons (.ci/run): the public
+# API (with a real run, so the kernels compile), the configuration, the run
+# file and the XYZ export.
+SMOKE_TESTS := tests/test_public_api.py tests/test_config.py tests/io/test_runfile.py \
+	tests/io/test_xyz.py
+PY ?= 3.12
+SMOKE_PYTHON ?= $(shell for p in python$(PY) $(HOME)/.pyenv/versions/$(PY)*/bin/python$(PY); do \
+	$$p -c '' 2>/dev/null && { echo $$p; break; }; done)
+SMOKE_VENV := .venv-$(PY)
+smoke:
+	@test -n "$(SMOKE_PYTHON)" || { echo "no working python$(PY) found"; exit 1; }
+	test -x $(SMOKE_VENV)/bin/python || $(SMOKE_PYTHON) -m venv $(SMOKE_VENV)
+	$(SMOKE_VENV)/bin/python -m pip install --quiet -c constraints.txt -e . pytest
+	NUMBA_CACHE_DIR=$(CURDIR)/$(SMOKE_VENV)/numba-cache/$(SRC_HASH) \
+		$(SMOKE_VENV)/bin/python -m pytest -q -p no:cacheprovider $(SMOKE_TESTS)
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks mutation
@@ -41,4 +68,4 @@ mutants: $(STAMP)
 	$(BIN)/python mutation/run.py --markdown runs/mutants.md --json runs/mutants.json
 
 clean:
-	rm -rf $(VENV) runs .pytest_cache
+	rm -rf $(VENV) .venv-3.* runs .pytest_cache

@@ -119,3 +119,20 @@ def test_analyze_takes_a_path_a_run_or_a_result(tmp_path, capsys):
     assert json.dumps(by_result, sort_keys=True) == json.dumps(by_path, sort_keys=True)
     assert main(["analyze", str(path), "--json"]) == 0
     assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(by_path))
+
+
+def test_citation_and_license_agree_with_the_package():
+    """CITATION.cff names this version and the paper; the license is MIT everywhere."""
+    import tomllib
+    from importlib.metadata import metadata
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    citation = (root / "CITATION.cff").read_text()
+    assert f"version: {granular_clock.__version__}\n" in citation
+    assert "From particle segregation to the granular clock" in citation
+    assert "journal: \"Physics Letters A\"" in citation and "volume: 343" in citation
+    assert (root / "LICENSE").read_text().startswith("MIT License")
+    project = tomllib.loads((root / "pyproject.toml").read_text())["project"]
+    assert project["license"] == "MIT"
+    assert metadata("granular_clock")["License-Expression"] == "MIT"

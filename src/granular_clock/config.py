@@ -451,7 +451,8 @@ class SimulationConfig:
     @property
     def floor_gamma(self) -> float | None:
         """``Gamma = a (2 pi f)^2 / g`` of a vibrating floor (``None`` otherwise)."""
-        if self.floor != "vibrating":
+        if self.floor != "vibrating" or self.floor_amplitude is None \
+                or self.floor_frequency is None:
             return None
         return self.floor_amplitude * (2 * math.pi * self.floor_frequency) ** 2 / self.g
 
@@ -459,7 +460,8 @@ class SimulationConfig:
     def floor_shaking(self) -> float | None:
         """``S = (2 pi f a)^2 / (g sigma1)`` of a vibrating floor, with ``sigma1``
         the smallest diameter (``None`` otherwise)."""
-        if self.floor != "vibrating":
+        if self.floor != "vibrating" or self.floor_amplitude is None \
+                or self.floor_frequency is None:
             return None
         sigma1 = min(s.diameter for s in self.species)
         return (2 * math.pi * self.floor_frequency * self.floor_amplitude) ** 2 / (

@@ -54,7 +54,9 @@ def _sqrt_to_power(text: str) -> str:
 
 def make_registry() -> pint.UnitRegistry:
     """A new registry of the reduced units (what :data:`ureg` is)."""
-    registry = pint.UnitRegistry(None, preprocessors=[_sqrt_to_power])
+    # force_ndarray_like: what pint-xarray needs of a registry
+    registry: pint.UnitRegistry = pint.UnitRegistry(None, preprocessors=[_sqrt_to_power],
+                                                    force_ndarray_like=True)
     registry.define("sigma1 = [length] = sigma_1")
     registry.define("m = [mass] = m_disc")
     registry.define("tau = [time]")
