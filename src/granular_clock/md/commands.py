@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
 import signal
@@ -61,6 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="replace existing output files (otherwise refused)")
     p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no log lines")
+    p.add_argument("--json", action="store_true",
+                   help="print a JSON summary of the run (path, t, collisions, samples, "
+                   "rate after compilation, ...) instead of the summary line")
     p.add_argument("--log-interval", dest="log_interval", type=float, default=60.0,
                    metavar="S", help="when stderr is not a terminal, a progress line every "
                    "S wall seconds through logging (default 60; 0: none)")
@@ -284,6 +288,48 @@ class LogProgress:
         pass
 
 
+class RateMeter:
+    """The collision rate of a run without its compilation.
+
+    Wraps the progress callback (or none) given to ``simulate``: the first call
+    into the compiled loop compiles the kernels (or loads them from numba's
+    cache), so the rate is measured from the end of that first call to the
+    last one, ``(collisions_last - collisions_first) / (wall_last - wall_first)``.
+    A run that ends within its first call has no such interval (``nan``).
+    """
+
+    def __init__(self, inner=None) -> None:
+        self.inner = inner
+        self.started = time.perf_counter()
+        self.first: tuple[float, int] | None = None
+        self.last: tuple[float, int] | None = None
+
+    def __call__(self, t: float, collisions: int) -> None:
+        now = time.perf_counter()
+        if self.first is None:
+            self.first = (now, collisions)
+        self.last = (now, collisions)
+        if self.inner is not None:
+            self.inner(t, collisions)
+
+    @property
+    def first_call_seconds(self) -> float:
+        """Wall seconds from this meter's creation (before ``simulate``) to the end
+        of the first call: set-up and compilation (or loading numba's cache)."""
+        return math.nan if self.first is None else self.first[0] - self.started
+
+    @property
+    def rate(self) -> float:
+        """Collisions per wall second after the first call (``nan`` if none)."""
+        if self.first is None or self.last is None or self.last[0] <= self.first[0]:
+            return math.nan
+        return (self.last[1] - self.first[1]) / (self.last[0] - self.first[0])
+
+    def close(self) -> None:
+        if self.inner is not None:
+            self.inner.close()
+
+
 def _duration_text(seconds: float) -> str:
     if not math.isfinite(seconds):
         return "-"
@@ -305,6 +351,10 @@ def _progress(args: argparse.Namespace, config, start_t: float, start_c: int):
                             format="%(asctime)s granular-clock: %(message)s")
         return LogProgress(config, args.log_interval, start_t, start_c)
     return None
+
+
+def _finite(value: float) -> float | None:
+    return value if math.isfinite(value) else None
 
 
 def simulate_command(args: argparse.Namespace) -> int:
@@ -338,29 +388,40 @@ def simulate_command(args: argparse.Namespace) -> int:
         forking = False
     if args.plot:
         check_plot(args.plot, overwrite=args.overwrite or bool(args.resume))
-    progress = _progress(args, config, start_t, start_c)
+    progress = RateMeter(_progress(args, config, start_t, start_c))
     try:
         result = simulate(config, out=out, resume=source if source is not None else False,
                           progress=progress, overwrite=args.overwrite or bool(source),
                           command=getattr(args, "command_line", None))
     except RunInterrupted as exc:
-        if progress is not None:
-            progress.close()
+        progress.close()
         print(f"granular-clock: {exc}; checkpoint saved in {out}; continue with "
               f"'granular-clock simulate --resume {out}'", file=sys.stderr)
         return 128 + int(exc.signum) if exc.signum != signal.SIGINT else 130
     finally:
-        if progress is not None:
-            progress.close()
-    rate = result.collisions_per_second
+        progress.close()
+    rate = progress.rate
     ts = result.timeseries
-    if not args.quiet:
+    summary = {
+        "path": str(out), "continued_from": str(source) if source is not None else None,
+        "forked": forking, "t": float(result.final["t"]), "collisions": result.collisions,
+        "collisions_this_session": result.collisions_this_session,
+        "samples": int(len(ts["t"])), "stopped_by": result.stopped_by,
+        "wall_seconds": result.wall_seconds,
+        "first_call_seconds": _finite(progress.first_call_seconds),
+        "collisions_per_second": _finite(rate),
+        "collisions_per_second_with_compilation": _finite(result.collisions_per_second),
+        "plot": str(args.plot) if args.plot else None,
+    }
+    if args.json:
+        print(json.dumps(summary, indent=2, sort_keys=True))
+    elif not args.quiet:
         what = f"wrote {out}" + (f" (continued from {source})" if forking else "")
-        print(
-            f"{what}: t = {float(result.final['t']):.6g}, {result.collisions:,} "
-            f"collisions, {len(ts['t'])} samples, "
-            f"{rate:,.0f} collisions/s" if math.isfinite(rate) else what
-        )
+        speed = (f"{rate:,.0f} collisions/s after compilation"
+                 if math.isfinite(rate) else "too short to time without the compilation")
+        print(f"{what}: t = {float(result.final['t']):.6g}, {result.collisions:,} "
+              f"collisions, {len(ts['t'])} samples, {speed} (set-up and compilation: "
+              f"{progress.first_call_seconds:.2f} s)")
     if args.plot:
         import matplotlib
 
@@ -370,6 +431,6 @@ def simulate_command(args: argparse.Namespace) -> int:
             ax.figure.savefig(args.plot, dpi=120)
         except OSError as exc:
             raise UserInputError(f"--plot {args.plot!r}: cannot write ({exc})") from exc
-        if not args.quiet:
+        if not args.quiet and not args.json:
             print(f"wrote {args.plot}")
     return 0
