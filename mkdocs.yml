@@ -1,0 +1,47 @@
+# make docs: mkdocs build --strict (warnings are errors), site in runs/site
+site_name: granular_clock
+site_description: Event-driven simulation, analysis and model of the granular clock
+docs_dir: docs
+strict: true
+theme:
+  name: mkdocs
+nav:
+  - Home: index.md
+  - Guides:
+      - Run files, exports, conventions: files.md
+      - Geometry of the box: geometry.md
+      - The empirical model: model.md
+      - Signal analysis: analysis.md
+      - Sweeps: sweeps.md
+      - Figures: figures.md
+      - Installing and versions: install.md
+      - Testing: testing.md
+  - Reference:
+      - granular_clock: reference/package.md
+      - Configuration: reference/config.md
+      - Simulation (md): reference/md.md
+      - Files (io): reference/io.md
+      - Analysis: reference/analysis.md
+      - Model: reference/model.md
+      - Figures (plots): reference/plots.md
+      - Units and notebooks: reference/extras.md
+plugins:
+  - search
+  - mkdocstrings:
+      default_handler: python
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            filters: ["!^_"]
+            show_if_no_docstring: false
+            merge_init_into_class: true
+validation:
+  links:
+    not_found: warn
+    absolute_links: warn
+    unrecognized_links: warn
