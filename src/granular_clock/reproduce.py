@@ -646,7 +646,8 @@ def _write_spectrum_csv(path: Path, t: Any, n_left: Any, names: Sequence[str],
     from granular_clock.analysis import Spectrum, stationary_part
 
     ts, xs, _ = stationary_part(np.asarray(t), np.asarray(n_left), t_min=t_min)
-    columns, header = [], ["frequency"]
+    columns: list[np.ndarray] = []
+    header = ["frequency"]
     for s, name in enumerate(names):
         spectrum = Spectrum().compute(ts, xs[:, s])
         if not columns:

@@ -108,3 +108,21 @@ def test_plot_draws_on_given_axes():
     spectrum = Spectrum().compute(t, np.sin(2 * np.pi * t / 40))
     assert spectrum.plot(ax) is ax
     assert len(ax.lines) >= 2  # spectrum and peak marker
+
+
+def test_peak_width_of_a_lorentzian_is_its_analytic_fwhm():
+    """A Lorentzian ``1 / (1 + ((f - f0) / g)^2)`` has FWHM ``2 g`` exactly, so
+    ``quality_factor = f0 / (2 g)``.  On a grid of ``g / 50`` the linear
+    interpolation of the half-power crossings errs by about ``(df / g)^2 / 8``
+    relative, ~5e-5; 1e-3 leaves room.  A spectrum that never falls to half power
+    on one side has no width (NaN)."""
+    from granular_clock.analysis import Spectrum
+
+    f0, g = 0.01, 2e-4
+    frequency = np.arange(0, 0.05, g / 50)
+    power = 1.0 / (1.0 + ((frequency - f0) / g) ** 2)
+    peaks = Spectrum()._peaks(frequency, power, 1.0)
+    assert peaks["peak_frequency"] == pytest.approx(f0, rel=1e-6)
+    assert peaks["quality_factor"] == pytest.approx(f0 / (2 * g), rel=1e-3)
+    plateau = np.array([1.0, 1.2, 1.1, 1.05, 1.0, 0.9])  # never below 0.6
+    assert np.isnan(Spectrum()._peaks(np.arange(6.0), plateau, 1.0)["quality_factor"])

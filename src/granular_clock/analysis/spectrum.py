@@ -175,7 +175,7 @@ class Spectrum:
         padded[: lag + 1] = weighted
         padded[size - lag :] = weighted[1:][::-1]
         two_sided = dt * np.fft.rfft(padded).real
-        frequency = np.fft.rfftfreq(size, dt)
+        frequency = np.fft.rfftfreq(size, dt).astype(np.float64)
         power = 2.0 * two_sided
         power[0] = two_sided[0]
         np.maximum(power, 0.0, out=power)  # the Hann-windowed estimate can dip below 0
@@ -206,9 +206,11 @@ class Spectrum:
         }
         if not variance > 0:
             return none
-        inner = power[1:-1]
-        is_max = (inner > power[:-2]) & (inner >= power[2:])
-        maxima = np.flatnonzero(is_max) + 1
+        # The local maxima and the half-power width are scipy.signal's find_peaks and
+        # peak_widths (the main peak refined by a parabola through its three bins).
+        from scipy.signal import find_peaks, peak_widths
+
+        maxima, _ = find_peaks(power)
         if maxima.size == 0:
             return none
         main = int(maxima[np.argmax(power[maxima])])
@@ -216,20 +218,19 @@ class Spectrum:
         delta, peak_power = _parabolic(power, main)
         f0 = (main + delta) * df
         half = 0.5 * peak_power
-        left = main
-        while left > 0 and power[left] > half:
-            left -= 1
-        right = main
-        while right < power.size - 1 and power[right] > half:
-            right += 1
-        if power[left] > half or power[right] > half:
-            fwhm = math.nan
+        # peak_widths measures at power[main] - rel_height * prominence: this
+        # prominence puts that level at half the (refined) peak power, and bases at
+        # the two ends let it walk the whole spectrum.
+        prominence = np.array([2.0 * (power[main] - half)])
+        _, _, left_ip, right_ip = peak_widths(
+            power, [main], rel_height=0.5,
+            prominence_data=(prominence, np.array([0]), np.array([power.size - 1])),
+        )
+        left, right = float(left_ip[0]), float(right_ip[0])
+        if (left == 0 and power[0] > half) or (right == power.size - 1 and power[-1] > half):
+            fwhm = math.nan  # the peak never falls to half power on one side
         else:
-            f_left = frequency[left] + df * (half - power[left]) / (power[left + 1] - power[left])
-            f_right = frequency[right - 1] + df * (power[right - 1] - half) / (
-                power[right - 1] - power[right]
-            )
-            fwhm = f_right - f_left
+            fwhm = (right - left) * df
         background = float(np.median(power[1:]))
         satellites = []
         for i in maxima:

@@ -196,7 +196,7 @@ def analyze_signal(
             f"half-range {swing[names.index(name)]:.3g}): run longer"
         )
 
-    def per_species(values: Sequence[Any]) -> dict[str, Any]:
+    def per_species(values: Sequence[Any] | np.ndarray) -> dict[str, Any]:
         return {name: _number(v) for name, v in zip(names, values, strict=True)}
 
     def resolved(values: Sequence[Any]) -> dict[str, Any]:

@@ -348,7 +348,8 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
     wall = None if status == "read" else time.perf_counter() - started
     timeseries, final_t = run.timeseries, float(run.final["t"])
     if status == "read":
-        collisions = run.attrs.get("final_collisions", timeseries["collisions"][-1])
+        collisions = run.attrs.get("final_collisions",  # type: ignore[union-attr]
+                                   timeseries["collisions"][-1])
     else:
         collisions = run.collisions
     names = [s.name for s in config.species]
@@ -655,13 +656,13 @@ def run_sweep(
         bar.close()
         _shutdown(executor, client, stop, graceful=graceful)
     if errors:
-        i, exc = errors[0]
-        if isinstance(exc, UserInputError):
-            raise exc
+        first, first_error = errors[0]
+        if isinstance(first_error, UserInputError):
+            raise first_error
         raise RuntimeError(
-            f"{len(errors)} sweep point(s) failed; first: {manifest['files'][i]}: "
-            f"{type(exc).__name__}: {exc}"
-        ) from exc
+            f"{len(errors)} sweep point(s) failed; first: {manifest['files'][first]}: "
+            f"{type(first_error).__name__}: {first_error}"
+        ) from first_error
     result.rows = [r for r in rows if r is not None]
     return result
 

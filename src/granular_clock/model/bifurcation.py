@@ -313,7 +313,7 @@ def bifurcation_diagram(
             if c.periodic:
                 y = c.final_state
                 last_with, last_state = float(A[i]), c.final_state
-            elif last_with is not None:
+            elif last_with is not None and last_state is not None:
                 if locate_transition:
                     lower = locate_lower_transition(R, lam, last_with, float(A[i]), last_state,
                                                     variant=variant,

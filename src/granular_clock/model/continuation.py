@@ -61,7 +61,7 @@ class BifurcationPoint:
     branch: str
     state: NDArray[np.float64]
     omega: float = float("nan")
-    eigenvalues: NDArray[np.complex128] = field(default=None, repr=False)
+    eigenvalues: NDArray[np.complex128] | None = field(default=None, repr=False)
 
     def to_dict(self) -> dict[str, object]:
         out: dict[str, object] = {"kind": self.kind, "A": float(self.A), "branch": self.branch,
@@ -222,7 +222,7 @@ def asymmetric_bifurcations(branch: Branch, R: float, lam: float, *,
     sign = ModelParams(1.0, R, lam, variant).relaxation_sign
     points: list[BifurcationPoint] = []
     dA = np.diff(branch.A)
-    for i in np.nonzero(dA[:-1] * dA[1:] < 0)[0]:
+    for i in map(int, np.nonzero(dA[:-1] * dA[1:] < 0)[0]):
         guess = np.array([*branch.states[i + 1, :2], branch.A[i + 1]])
 
         def fold(x: NDArray[np.float64]) -> NDArray[np.float64]:

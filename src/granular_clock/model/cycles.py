@@ -224,4 +224,4 @@ def floquet_multipliers(
         if np.linalg.norm(dx) < 1e-11:
             break
     w = np.linalg.eigvals(M)
-    return T, w[np.argsort(-np.abs(w))]
+    return T, w[np.argsort(-np.abs(w))].astype(np.complex128)

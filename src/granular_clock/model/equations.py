@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -82,7 +83,7 @@ class ModelParams:
         """+1 for the relaxation form, -1 for the printed form."""
         return 1.0 if self.variant == "relaxation" else -1.0
 
-    def replace(self, **changes: object) -> ModelParams:
+    def replace(self, **changes: Any) -> ModelParams:
         """A copy with some fields changed (validated again)."""
         import dataclasses
 
@@ -124,8 +125,9 @@ def rhs_array(
     out = np.empty(np.broadcast_shapes(y.shape, np.shape(n * np.asarray(A) * R * lam) + (4,)))
     out[..., 0] = -n * f_left * (1.0 - sl) + (1.0 - n) * f_right * (1.0 - sr)
     out[..., 1] = -m * f_left * (1.0 + sl) + (1.0 - m) * f_right * (1.0 + sr)
-    out[..., 2] = sign * lam * (n * m - sl)
-    out[..., 3] = sign * lam * ((1.0 - n) * (1.0 - m) - sr)
+    rate = np.asarray(sign, dtype=float) * np.asarray(lam, dtype=float)
+    out[..., 2] = rate * (n * m - sl)
+    out[..., 3] = rate * ((1.0 - n) * (1.0 - m) - sr)
     return out
 
 
@@ -164,7 +166,7 @@ def jacobian_array(
     J[..., 1, 1] = (-fl - m * fl_m) * (1.0 + sl) + (-fr + v * fr_m) * (1.0 + sr)
     J[..., 1, 2] = -m * fl
     J[..., 1, 3] = v * fr
-    sl_ = sign * np.asarray(lam)
+    sl_ = np.asarray(sign, dtype=float) * np.asarray(lam, dtype=float)
     J[..., 2, 0] = sl_ * m
     J[..., 2, 1] = sl_ * n
     J[..., 2, 2] = -sl_

@@ -110,7 +110,7 @@ class FixedPoint:
     state: NDArray[np.float64]
     eigenvalues: NDArray[np.complex128]
     kind: str
-    eigenvectors: NDArray[np.complex128] = field(repr=False, default=None)
+    eigenvectors: NDArray[np.complex128] | None = field(repr=False, default=None)
 
     @property
     def n_unstable(self) -> int:

@@ -101,7 +101,7 @@ def simulate_noisy(
         done += count
     t = np.arange(n_samples) * dt_sample
     y = out[0] if n_realisations == 1 else out
-    return ModelRun(t, y, params, D, seed, {"dt": dt, "noise_on": noise_on})
+    return ModelRun(t.astype(np.float64), y, params, D, seed, {"dt": dt, "noise_on": noise_on})
 
 
 def power_spectrum(

@@ -164,13 +164,15 @@ def animate_run(
         label.set_text(text)
         cursor.set_xdata([float(snaps["t"][j])] * 2)
         if config.floor == "vibrating":
-            level = config.floor_amplitude * math.sin(
-                2 * math.pi * config.floor_frequency * float(snaps["t"][j]))
+            level = float(config.floor_amplitude or 0.0) * math.sin(
+                2 * math.pi * float(config.floor_frequency or 0.0) * float(snaps["t"][j]))
             floor_line.set_ydata([level, level])
         return [*collections, label, cursor, floor_line]
 
     animation = FuncAnimation(fig, update, frames=len(frames), blit=False)
-    writer = PillowWriter(fps=fps) if suffix == ".gif" else FFMpegWriter(fps=fps)
+    # matplotlib's writers take a float frame rate, whatever their stubs say
+    writer = (PillowWriter(fps=fps) if suffix == ".gif"  # type: ignore[arg-type]
+              else FFMpegWriter(fps=fps))  # type: ignore[arg-type]
     bar = None
     callback = None
     if progress:

@@ -199,7 +199,8 @@ def model_fig2b(t_end: float = FIG2B_MODEL_T_END, dt_sample: float = 0.5) -> Any
     from granular_clock.model.equations import ModelParams
     from granular_clock.model.integrate import simulate_model
 
-    return simulate_model(ModelParams(**FIG2B_MODEL), t_end, dt_sample=dt_sample)
+    params = ModelParams(A=FIG2B_MODEL["A"], R=FIG2B_MODEL["R"], lam=FIG2B_MODEL["lam"])
+    return simulate_model(params, t_end, dt_sample=dt_sample)
 
 
 def plot_fig2b(
@@ -349,5 +350,5 @@ def plot_fig3(
     axes[1].set_ylabel(r"energy parameter $A$")
     axes[1].set_title(rf"(b) phase diagram, $\lambda = {phase_diagram.lam:g}$ "
                       "(from the Fig. 1a start)", fontsize=10)
-    fig.diagrams = diagrams
+    fig.diagrams = diagrams  # type: ignore[attr-defined]
     return fig

@@ -76,7 +76,8 @@ def draw_box(ax: Any, config: SimulationConfig, t: float | None = None) -> None:
             solid_joinstyle="miter", zorder=3)
     floor_y = 0.0
     if config.floor == "vibrating" and t is not None:
-        floor_y = config.floor_amplitude * math.sin(2 * math.pi * config.floor_frequency * t)
+        floor_y = float(config.floor_amplitude or 0.0) * math.sin(
+            2 * math.pi * float(config.floor_frequency or 0.0) * t)
     floor_label = {"thermal": "thermal floor", "vibrating": "vibrating floor"}.get(
         config.floor, "floor")
     ax.plot([0, W], [floor_y, floor_y],
