@@ -132,3 +132,25 @@ def test_stamping_twice_changes_nothing(run_path, tmp_path):
     assert first.keys() == second.keys()
     for key in first:
         assert sorted(first[key]) == sorted(second[key])
+
+
+def test_round_trip_through_pint_and_netcdf_c(run_path, tmp_path):
+    """quantify -> dequantify -> write with netCDF-C -> read back: the same numbers
+    and the same units (and ``t`` still the time axis for cf_xarray)."""
+    import cf_xarray  # noqa: F401
+    import pint_xarray  # noqa: F401
+
+    path = _stamped(run_path, tmp_path, index_time=True)
+    with xr.open_dataset(path, group="timeseries", engine="h5netcdf") as ds:
+        original = ds.load()
+    again = original.pint.quantify(unit_registry=ureg).pint.dequantify()
+    out = tmp_path / "copy.nc"
+    again.to_netcdf(out, engine="netcdf4")
+    with xr.open_dataset(out, engine="netcdf4") as back:
+        back = back.load()
+    for name in ("n_left", "temperature", "mean_height", "collisions", "events"):
+        np.testing.assert_array_equal(back[name].values, original[name].values, err_msg=name)
+        assert ureg.parse_units(back[name].attrs["units"]) == ureg.parse_units(
+            original[name].attrs["units"]), name
+    np.testing.assert_array_equal(back["t"].values, original["t"].values)
+    assert back.cf.axes == {"T": ["t"]}
