@@ -83,6 +83,15 @@ def test_cf_xarray_finds_the_time_axis_and_selects_on_it(run_path, tmp_path):
     with xr.open_dataset(path, group="snapshots", engine="h5netcdf") as snaps:
         assert snaps.cf.axes == {"T": ["t"]}
         np.testing.assert_array_equal(snaps["t"].values, [0.0, 5.0, 10.0])
+    # the package's own readers still read the file with t as its dimension
+    from granular_clock.io import open_timeseries
+
+    stamped = read_run(path)
+    for key in ("t", "n_left", "temperature", "collisions", "events"):
+        np.testing.assert_array_equal(stamped.timeseries[key], run.timeseries[key], err_msg=key)
+    np.testing.assert_array_equal(stamped.snapshots["x"], run.snapshots["x"])
+    np.testing.assert_array_equal(open_timeseries(path)["n_left"].values,
+                                  run.timeseries["n_left"])
 
 
 def test_netcdf_c_keeps_the_root_attributes_and_reads_every_group(run_path, tmp_path):
