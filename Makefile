@@ -1,6 +1,7 @@
 # Two commands do everything on a fresh machine with Python 3.11 and make:
 #   make run   -- create .venv/, install, run the main job on built-in defaults
-#   make test  -- the same set-up, then lint, type check and the whole test suite
+#   make test  -- the same set-up, then lint, type check and the whole test suite (on both
+#                 cores of the 2-core target machine: pytest-xdist, one test file per worker)
 # More: make docs (reference docs, warnings as errors), make typecheck,
 #   make smoke PY=3.12 (a venv of that Python with the package alone, and the
 #   quick subset SMOKE_TESTS; docs/install.md)
@@ -31,7 +32,7 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks mutation
 	$(BIN)/mypy
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -rs -n 2 --dist loadfile
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
