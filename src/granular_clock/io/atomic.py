@@ -9,6 +9,10 @@ itself survives a power cut.
 
 A ``SIGKILL`` while the temporary file is being written leaves that temporary
 file behind (nothing can clean up after ``SIGKILL``); the target is untouched.
+
+Kept rather than taken from a dependency: neither h5py nor the standard library
+offers an atomic replace with the folder fsync, and the small packages that did
+(``atomicwrites``) are unmaintained; these few lines are the whole idiom.
 """
 
 from __future__ import annotations

@@ -144,12 +144,12 @@ def plot_bifurcation(
                      for v in xs]
             ax.plot(xs, means, ls=ls, color=color, lw=1.0, zorder=2)
             # standard errors of the means where a value has replicas
-            errors = []
+            error_list = []
             for v in xs:
                 finite = y[(x == v) & np.isfinite(y)]
-                errors.append(np.std(finite, ddof=1) / np.sqrt(finite.size)
-                              if finite.size >= 2 else np.nan)
-            errors = np.asarray(errors)
+                error_list.append(np.std(finite, ddof=1) / np.sqrt(finite.size)
+                                  if finite.size >= 2 else np.nan)
+            errors = np.asarray(error_list)
             if np.isfinite(errors).any():
                 ax.errorbar(xs, means, yerr=np.where(np.isfinite(errors), errors, 0.0),
                             fmt="none", ecolor=color, elinewidth=1.0, capsize=3, zorder=2)
