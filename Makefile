@@ -1,7 +1,9 @@
 # Two commands do everything on a fresh machine with Python 3.11 and make:
 #   make run   -- create .venv/, install, run the main job on built-in defaults
-#   make test  -- the same set-up, then lint, type check and the whole test suite (on both
-#                 cores of the 2-core target machine: pytest-xdist, one test file per worker)
+#   make test  -- the same set-up, then lint, type check, the whole test suite (on both
+#                 cores of the 2-core target machine: pytest-xdist, one test file per worker),
+#                 the reference docs (warnings as errors) and, where Python 3.12 or 3.13 is
+#                 installed, the quick subset on each (make smoke)
 # More: make docs (reference docs, warnings as errors), make typecheck,
 #   make smoke PY=3.12 (a venv of that Python with the package alone, and the
 #   quick subset SMOKE_TESTS; docs/install.md)
@@ -15,7 +17,7 @@ SRC_HASH := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) 2>/dev/null | 
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(SRC_HASH)
 export MPLBACKEND := Agg
 
-.PHONY: run test lint typecheck docs smoke bench mutants clean
+.PHONY: run test lint typecheck docs smoke smoke-python bench mutants clean
 
 # every install is pinned by constraints.txt (pyproject.toml holds the ranges)
 $(STAMP): pyproject.toml constraints.txt
@@ -33,6 +35,11 @@ test: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks mutation
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q -rs -n 2 --dist loadfile
+	$(BIN)/mkdocs build --strict --quiet --site-dir runs/site
+	@for v in 3.12 3.13; do \
+	  if $(MAKE) -s smoke-python PY=$$v >/dev/null 2>&1; then $(MAKE) --no-print-directory smoke PY=$$v; \
+	  else echo "make test: no Python $$v here: its quick subset (make smoke PY=$$v) skipped"; fi; \
+	done
 
 typecheck: $(STAMP)
 	$(BIN)/mypy
@@ -49,6 +56,9 @@ PY ?= 3.12
 SMOKE_PYTHON ?= $(shell for p in python$(PY) $(HOME)/.pyenv/versions/$(PY)*/bin/python$(PY); do \
 	$$p -c '' 2>/dev/null && { echo $$p; break; }; done)
 SMOKE_VENV := .venv-$(PY)
+smoke-python:
+	@test -n "$(SMOKE_PYTHON)"
+
 smoke:
 	@test -n "$(SMOKE_PYTHON)" || { echo "no working python$(PY) found"; exit 1; }
 	test -x $(SMOKE_VENV)/bin/python || $(SMOKE_PYTHON) -m venv $(SMOKE_VENV)
