@@ -207,6 +207,11 @@ class RunData:
         """Number of time-series samples."""
         return int(np.shape(self.timeseries["t"])[0])
 
+    def _repr_html_(self) -> str:
+        from granular_clock.notebook import run_html
+
+        return run_html(self)
+
 
 # ---------------------------------------------------------------------------- writing
 

@@ -144,6 +144,11 @@ class RunResult:
                 data[key] = (("sample", "species", "compartment"), ts[key])
         return xr.Dataset(data, coords=coords, attrs={"config": self.config.to_json()})
 
+    def _repr_html_(self) -> str:
+        from granular_clock.notebook import run_html
+
+        return run_html(self)
+
     def plot(self, ax=None):
         """``n_left`` of every species against time."""
         from granular_clock.plots.run import plot_n_left
