@@ -398,11 +398,11 @@ def bifurcation_diagram(
         y = _start_below_hopf(sym_hopf[-1])
         seen = False
         for i in below:
-            c = measure_cycle(ModelParams(float(A[i]), R, lam, variant), y0=y,
-                              t_transient=1500.0 if seen else 3000.0)
-            cycles[i] = c
-            if c.periodic:
-                y = c.final_state
+            measured = measure_cycle(ModelParams(float(A[i]), R, lam, variant), y0=y,
+                                     t_transient=1500.0 if seen else 3000.0)
+            cycles[i] = measured
+            if measured.periodic:
+                y = measured.final_state
                 seen = True
             elif seen:
                 break

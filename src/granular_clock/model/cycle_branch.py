@@ -153,7 +153,7 @@ class CycleBranch:
 
     def rows(self) -> list[dict[str, object]]:
         """Table rows: parameter, period, amplitudes, stability, largest multiplier."""
-        out = []
+        out: list[dict[str, object]] = []
         for c in self.points:
             nontrivial = c.multipliers[1:]
             out.append({self.parameter: c.p, "period": c.T,

@@ -62,7 +62,8 @@ def plot_bifurcation_diagram(diagram: Any, ax: Any = None) -> Any:
             continue
         centre = np.array([0.5 * (c.orbit.X[:, 0].max() + c.orbit.X[:, 0].min())
                            for c in br.points])
-        centre = 0.5 if name == "symmetric" else centre
+        if name == "symmetric":
+            centre = np.full(len(br.points), 0.5)
         amp_b = br.amplitude[:, 0]
         st = br.stable
         for sgn in (1, -1):
