@@ -197,7 +197,10 @@ class LiveOperation(Operation):
             return
         self.publish(run)
         wall = time.perf_counter()
-        self.trigger.next_wall = wall + self.trigger.interval
+        # frames on a fixed grid of wall time (a late frame does not push the next
+        # one back), never more than one interval behind
+        self.trigger.next_wall = max(self.trigger.next_wall + self.trigger.interval,
+                                     wall - self.trigger.interval)
         self.serve_commands(run, 0.0)
         while self.paused and not (self.quit or self.reset):
             self.serve_commands(run, self.trigger.interval)
