@@ -216,6 +216,19 @@ def read_commit_and_slot(f: h5py.File, *, need_slot: bool
     raise AssertionError("unreachable")
 
 
+def _append(datasets: Mapping[str, h5py.Dataset], rows: Mapping[str, np.ndarray],
+            start: int) -> int:
+    """Grow every dataset by the ``k`` rows of ``rows[name]`` (``k`` from
+    ``rows["t"]``) after row ``start``; returns the new row count."""
+    k = int(np.shape(rows["t"])[0])
+    if not k:
+        return start
+    for name, dataset in datasets.items():
+        dataset.resize(start + k, axis=0)
+        dataset[start:] = rows[name]
+    return start + k
+
+
 class RunAppender:
     """The writer of one append-only run file (see the module docstring).
 
@@ -451,25 +464,11 @@ class RunAppender:
 
     def append_samples(self, rows: Mapping[str, np.ndarray]) -> None:
         """Append ``k`` rows to every time series (``rows[name]`` has shape [k, ...])."""
-        k = int(np.shape(rows["t"])[0])
-        if not k:
-            return
-        start = self.n_samples
-        for name, dataset in self._series.items():
-            dataset.resize(start + k, axis=0)
-            dataset[start:] = rows[name]
-        self.n_samples = start + k
+        self.n_samples = _append(self._series, rows, self.n_samples)
 
     def append_frames(self, frames: Mapping[str, np.ndarray]) -> None:
         """Append ``j`` snapshots (``frames["t"]`` [j], the others [j, N])."""
-        j = int(np.shape(frames["t"])[0])
-        if not j:
-            return
-        start = self.n_frames
-        for name, dataset in self._frames.items():
-            dataset.resize(start + j, axis=0)
-            dataset[start:] = frames[name]
-        self.n_frames = start + j
+        self.n_frames = _append(self._frames, frames, self.n_frames)
 
     def append_changes(self, changes: list[dict[str, Any]]) -> None:
         """Append change records (JSON-able dicts of at most :data:`CHANGE_BYTES`)."""

@@ -652,14 +652,14 @@ def _read_group(group: h5py.Group, skip: tuple[str, ...] = (),
                 rows: int | None = None) -> dict[str, np.ndarray]:
     """Every dataset of ``group`` (but ``skip``), the first ``rows`` rows of each
     (the committed ones of an append-only file) if given."""
+    from granular_clock.io.appender import read_live
+
     out = {}
     live = group.file.swmr_mode
     for key, item in group.items():
         if key in skip or not isinstance(item, h5py.Dataset):
             continue
         if live:  # a file being written: see the rows appended since it was opened
-            from granular_clock.io.appender import read_live
-
             out[key] = read_live(item, rows)
         else:
             out[key] = item[()] if rows is None or item.ndim == 0 else item[:rows]

@@ -164,6 +164,13 @@ class ViewBackend:
                 "temperature": np.asarray(ts["temperature"]).tolist()}
 
 
+def _close(server: Any) -> None:
+    """End every viewer's stream, stop serving and release the port."""
+    server.hub.close()
+    server.shutdown()
+    server.server_close()
+
+
 def _serve(server: Any, args: argparse.Namespace, what: str, stop: Any) -> int:
     from granular_clock.live.server import serve_in_thread
 
@@ -209,9 +216,7 @@ def live_command(args: argparse.Namespace) -> int:
         _serve(server, args, "live", stop=lambda: not backend.process.is_alive())
     finally:
         code = backend.stop()
-        server.hub.close()
-        server.shutdown()
-        server.server_close()
+        _close(server)
     if not args.quiet:
         print(f"granular-clock live: the run is in {out}", file=sys.stderr)
     return 0 if code in (0, None) else 1
@@ -232,9 +237,7 @@ def view_command(args: argparse.Namespace) -> int:
     try:
         _serve(server, args, "view", stop=None)
     finally:
-        server.hub.close()
-        server.shutdown()
-        server.server_close()
+        _close(server)
     return 0
 
 
@@ -247,8 +250,8 @@ class LiveView:
     Parameters
     ----------
     config : SimulationConfig
-        Without ``collisions`` and with the default ``duration``, the run goes on
-        until stopped.
+        Without ``collisions`` the run goes on until stopped (its ``duration`` is
+        not used).
     out : path
         The run file (``live.h5``; replaced).
     port : int
@@ -287,7 +290,5 @@ class LiveView:
     def stop(self) -> Path:
         """End the run and the server; returns the run file."""
         self.backend.stop()
-        self.server.hub.close()
-        self.server.shutdown()
-        self.server.server_close()
+        _close(self.server)
         return self.out

@@ -101,12 +101,6 @@ class LiveOperation(Operation):
         self.parent = os.getppid()
         self.rate = 0.0
 
-    def state(self) -> dict[str, Any]:
-        return {}
-
-    def restore(self, state: dict[str, Any]) -> None:
-        pass
-
     # -- frames ------------------------------------------------------------------------
     def publish(self, run: Any) -> None:
         sim = run.sim

@@ -40,6 +40,7 @@ from granular_clock.md.simulation import (
     STOPPED_BY_TIME,
     Simulation,
 )
+from granular_clock.md.triggers import NEVER_COLLISIONS, EveryCall, Trigger
 
 log = logging.getLogger("granular_clock.run")
 
@@ -614,7 +615,6 @@ class Run:
             ) from exc
 
     def _loop(self) -> RunResult:
-        from granular_clock.md.triggers import NEVER_COLLISIONS, Trigger
 
         config, sim = self.config, self.sim
         t_end = math.inf if config.duration is None else config.duration
@@ -693,8 +693,6 @@ class Run:
         return self._result(stopped_by, wall, sim.collisions - start_collisions)
 
     def _fire(self, operations: list[Any], t_end: float, wall: float, calls: bool) -> None:
-        from granular_clock.md.triggers import EveryCall
-
         sim = self.sim
         time, collisions = sim.time, sim.collisions
         for op in operations:
