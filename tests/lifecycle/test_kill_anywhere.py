@@ -28,6 +28,7 @@ import pytest
 
 from granular_clock.cli import main
 from granular_clock.io import read_run
+from granular_clock.io.crossings import read_crossings
 
 FLAGS = ["--n-small", "120", "--n-big", "24", "--size-ratio", "4", "--W", "60", "--H", "50",
          "--gamma", "0.5", "--seed", "5", "--sample-interval", "0.5",
@@ -162,6 +163,11 @@ def test_kill_at_any_moment_then_resume_gives_the_uninterrupted_run(tmp_path):
         np.testing.assert_array_equal(a.final[key], b.final[key], err_msg=key)
     for key, value in b.checkpoint.items():
         np.testing.assert_array_equal(a.checkpoint[key], value, err_msg=key)
+    # the crossing record too: no row lost or written twice by the kills
+    xa, xb = read_crossings(path), read_crossings(reference)
+    assert len(xb["t"]) > 0
+    for key, value in xb.items():
+        np.testing.assert_array_equal(xa[key], value, err_msg=f"crossings/{key}")
     actions = [h["action"] for h in a.attrs["history"]]
     # a victim killed before its rebuilt file replaced the old one left no entry
     assert actions[0] == "start" and 3 <= actions.count("resume") <= len(plan) + 1

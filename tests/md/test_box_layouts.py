@@ -234,6 +234,9 @@ def test_resume_is_bit_exact_for_every_floor_and_layout(tmp_path, floor, layout_
         np.testing.assert_array_equal(whole.timeseries[key], resumed.timeseries[key])
     for key in ("x", "y", "vx", "vy"):
         np.testing.assert_array_equal(whole.final[key], resumed.final[key])
+    assert len(whole.crossings["t"]) > 0
+    for key, value in whole.crossings.items():
+        np.testing.assert_array_equal(resumed.crossings[key], value, err_msg=key)
     k = 2 if layout_name == "paper" else 3
     assert whole.timeseries["occupancy"].shape[1:] == (2, k)
 

@@ -74,9 +74,13 @@ COMMIT_FIELDS = (
     "slot_crc",        # CRC-32 of the committed slot's bytes
     "final_collisions",
     "n_changes",       # committed rows of /changes
+    "n_crossings",     # committed rows of every /crossings dataset
     "commit_crc",      # CRC-32 of the fields above
 )
 _C = {name: k for k, name in enumerate(COMMIT_FIELDS)}
+#: The commit record of files written before the crossing record (no
+#: ``n_crossings``): read as such, with ``n_crossings = 0``.
+COMMIT_FIELDS_BEFORE_CROSSINGS = tuple(f for f in COMMIT_FIELDS if f != "n_crossings")
 
 #: Final-state columns kept in each checkpoint slot (positions at the checkpoint).
 SLOT_FINAL = ("x", "y", "vx", "vy")
@@ -96,6 +100,15 @@ CHUNK_BYTES = 1 << 16
 #: Compression of snapshot chunks: deflate (standard: netCDF-C and every HDF5
 #: reader have it) at its fastest level, after byte shuffling.
 SNAPSHOT_COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle": True}
+
+#: The ``/crossings`` datasets: dtype, units, description.
+CROSSING_LAYOUT = {
+    "t": (np.float64, "sqrt(sigma1/g)", "time of the crossing (exact)"),
+    "disc": (np.int64, "1", "index of the disc (as in /final)"),
+    "species": (np.int64, "1", "species of the disc (index into the species list)"),
+    "from": (np.int64, "1", "compartment left (0 = leftmost)"),
+    "to": (np.int64, "1", "compartment entered"),
+}
 
 _PURE = b"This is a netCDF dimension but not a netCDF variable."
 
@@ -149,10 +162,14 @@ def read_commit(f: h5py.File) -> dict[str, int] | None:
     if f.swmr_mode:  # a file being written: see the writer's latest commit
         record.refresh()
     fields = np.asarray(record[()], dtype=np.int64)
-    if fields.shape != (len(COMMIT_FIELDS),) or _commit_crc(fields) != int(
-            fields[_C["commit_crc"]]):
+    names = (COMMIT_FIELDS if fields.shape == (len(COMMIT_FIELDS),)
+             else COMMIT_FIELDS_BEFORE_CROSSINGS)
+    if (fields.shape != (len(names),)
+            or zlib.crc32(np.ascontiguousarray(fields[:-1]).tobytes()) != int(fields[-1])):
         raise ValueError("its checkpoint commit record is damaged (checksum mismatch)")
-    return {name: int(fields[k]) for name, k in _C.items()}
+    out = {name: int(fields[k]) for k, name in enumerate(names)}
+    out.setdefault("n_crossings", 0)
+    return out
 
 
 def read_changes(f: h5py.File, commit: Mapping[str, int]) -> list[dict[str, Any]]:
@@ -399,6 +416,25 @@ class RunAppender:
         self._changes = changes
         self.n_changes = len(old_changes)
 
+        xg = f.create_group("crossings")
+        xg.attrs["description"] = (
+            "every passage of a disc's centre from one compartment to another, at its "
+            "exact time, sorted by the time it was recorded (the disc's next event: "
+            "sort by t); the crossings since each disc's last event follow from the "
+            "checkpoint's state (granular_clock.io.read_crossings adds them)")
+        crossing = _unlimited_dimension(xg, "crossing")
+        x_prefix = prefix.get("crossings")
+        self._crossings: dict[str, h5py.Dataset] = {}
+        for name, (dtype, units, description) in CROSSING_LAYOUT.items():
+            data = None
+            if x_prefix is not None and len(x_prefix["t"]):
+                data = np.asarray(x_prefix[name], dtype=dtype)
+            dataset = _growing(xg, name, (), dtype, data)
+            _attach(dataset, [crossing])
+            dataset.attrs["units"], dataset.attrs["description"] = units, description
+            self._crossings[name] = dataset
+        self.n_crossings = 0 if x_prefix is None else len(x_prefix["t"])
+
         ck = f.create_group("checkpoint")
         ck.attrs["description"] = (
             "engine state to resume the run, in two slots; /checkpoint/commit names the "
@@ -460,7 +496,8 @@ class RunAppender:
         total = self.slot_bytes + sum(np.asarray(a).nbytes for a in rows.values())
         if frames is not None:
             total += sum(np.asarray(a).nbytes for a in frames.values())
-        return total + CHUNK_BYTES * (len(self._series) + len(self._frames))
+        return total + CHUNK_BYTES * (len(self._series) + len(self._frames)
+                                      + len(self._crossings))
 
     def append_samples(self, rows: Mapping[str, np.ndarray]) -> None:
         """Append ``k`` rows to every time series (``rows[name]`` has shape [k, ...])."""
@@ -486,6 +523,10 @@ class RunAppender:
         self._changes[start:] = np.array(rows, dtype=f"S{CHANGE_BYTES}")
         self.n_changes = start + len(rows)
 
+    def append_crossings(self, record: Mapping[str, np.ndarray]) -> None:
+        """Append crossing rows (``t, disc, species, from, to`` [k] each)."""
+        self.n_crossings = _append(self._crossings, record, self.n_crossings)
+
     def _write_slot(self, slot: int, arrays: Mapping[str, np.ndarray]) -> None:
         for name, dataset in self._slots[slot].items():
             dataset[...] = arrays[name]
@@ -504,6 +545,7 @@ class RunAppender:
         fields[_C["slot_crc"]] = _crc(arrays)
         fields[_C["final_collisions"]] = final_collisions
         fields[_C["n_changes"]] = self.n_changes
+        fields[_C["n_crossings"]] = self.n_crossings
         fields[_C["commit_crc"]] = _commit_crc(fields)
         self._commit[...] = fields
 

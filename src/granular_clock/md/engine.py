@@ -35,6 +35,18 @@ delta)`` (``delta = REST_GAP = 1e-9 sigma1``, set in
 gravity brings it back, which bounds the bounce rate, at a cost of at most
 ``m g delta`` of energy per such contact.
 
+Crossings.  Every passage of a disc's centre over a compartment boundary
+(``edges``, sorted: a centre at ``x`` is in compartment ``c`` = the number of
+boundaries ``b <= x``, as :func:`observe` counts) is recorded at its exact time
+``t0 + (b - x0) / v_x``, ``(x0, t0)`` the disc's stored flight.  It is found when
+the flight is next brought forward (at the disc's next event of any kind), so
+the record comes out of time order by at most a flight, and the crossings since
+each disc's last event are still pending when a call returns (``pending_crossings``
+in :mod:`granular_clock.md.crossings` finds them from the state).  The record:
+``xt`` [M] the times, ``xd`` [M, 3] ``(disc, from, to)``, ``xn[0]`` the rows used;
+a call returns 3 when fewer than ``2 len(edges)`` rows are left (``xn[1]`` the
+events it processed), for the caller to drain the record and call again.
+
 Counters (``counts``), in the order of :data:`EVENT_KINDS`: disc--disc
 collisions, floor, other walls (sides, ceiling), partition faces, corner, cell
 crossings, stale events, and disc--disc collisions made elastic by the TC model.
@@ -419,10 +431,38 @@ def _prefetch_block(q, fd, idd, heads, grid):
                 prefetch(fd, select(h >= 0, h, q), 0)
 
 
+@numba.njit(cache=True, _nrt=False, inline="always")
+def _fly(fd, i, t, g, edges, xt, xd, xn):
+    """:func:`advance` disc ``i`` to ``t``, recording the compartment boundaries its
+    centre crossed on the way (see the module doc; a disc crosses one only now and
+    then, and the test is two comparisons a boundary)."""
+    x0 = fd[i, X]
+    t0 = fd[i, T_LOCAL]
+    advance(fd, i, t, g)
+    x1 = fd[i, X]
+    for e in range(edges.shape[0]):
+        b = edges[e]
+        if (x0 >= b) != (x1 >= b):
+            _record_crossing(i, t0 + (b - x0) / fd[i, VX], x1 > x0, e, xt, xd, xn)
+
+
+@numba.njit(cache=True, _nrt=False)
+def _record_crossing(i, tc, rightwards, e, xt, xd, xn):
+    """One row of the crossing record: disc ``i`` went over boundary ``e`` at time
+    ``tc``, to the right (compartment ``e`` to ``e + 1``) or to the left."""
+    n = xn[0]
+    xt[n] = tc
+    xd[n, 0] = i
+    right = np.int64(rightwards)
+    xd[n, 1] = e + 1 - right
+    xd[n, 2] = e + right
+    xn[0] = n + 1
+
+
 @numba.njit(cache=True, _nrt=False)
 def run_events(
     t_stop, max_pairs, max_events, fd, idd, heads, tree, tree_t, rng, counts, clock, fp, grid,
-    scratch, plate=None,
+    scratch, edges, xt, xd, xn, plate=None,
 ):
     """Process events in time order until the next one lies beyond ``t_stop``,
     ``counts[C_PAIR]`` reaches ``max_pairs`` or ``max_events`` events (of every
@@ -433,7 +473,9 @@ def run_events(
     clock is then ``t_stop``), 1 when stopped by the collision budget, 2 when
     stopped by the event budget (the clock is then the last event's time): the
     caller's bound on the wall time of one call, whatever the events are (a
-    floor-bound bed at ``gamma = 1e-30`` makes almost no collisions).
+    floor-bound bed at ``gamma = 1e-30`` makes almost no collisions), and 3 when
+    the crossing record (``xt``, ``xd``, ``xn``: see the module doc) is nearly
+    full, ``xn[1]`` then the number of events processed.
     """
     g = fp[P_G]
     alpha = fp[P_ALPHA]
@@ -447,11 +489,16 @@ def run_events(
     deferred = -1
     tree_base = (tree.shape[0] + 2) // 4
     left = max_events
+    # (an event records at most two discs' crossings of every boundary)
+    x_room = xt.shape[0] - 2 * edges.shape[0]
     while True:
         if counts[C_PAIR] >= max_pairs:
             return 1
         if left <= 0:
             return 2
+        if xn[0] > x_room:
+            xn[1] = max_events - left
+            return 3
         left -= 1
         i = tree[1]
         t = tree_t[1]
@@ -490,7 +537,7 @@ def run_events(
             j = idd[i, EV_PARTNER]
             if idd[j, COUNTER] != idd[i, EV_PCOUNT]:
                 counts[C_STALE] += 1
-                advance(fd, i, t, g)
+                _fly(fd, i, t, g, edges, xt, xd, xn)
                 predict(i, t, -1, -1, fd, idd, heads, fp, grid, scratch, plate)
                 tree_update(tree, tree_t, i, fd[i, EV_T])
                 deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
@@ -501,8 +548,8 @@ def run_events(
                 # comes at once, changes nothing), and the bottom of its climb (+3-5 %)
                 _prefetch_block(j, fd, idd, heads, grid)
                 _prefetch_climb(tree_t, tree_base + j)
-            advance(fd, i, t, g)
-            advance(fd, j, t, g)
+            _fly(fd, i, t, g, edges, xt, xd, xn)
+            _fly(fd, j, t, g, edges, xt, xd, xn)
             dx = fd[i, X] - fd[j, X]
             dy = fd[i, Y] - fd[j, Y]
             dist = math.sqrt(dx * dx + dy * dy)
@@ -534,7 +581,7 @@ def run_events(
             tree_update(tree, tree_t, j, fd[j, EV_T])
             deferred = _prefetch_deferred(deferred, fd, idd, heads, grid)
             continue
-        advance(fd, i, t, g)
+        _fly(fd, i, t, g, edges, xt, xd, xn)
         old_cx = -1
         old_cy = -1
         if kind == WALL or kind == CORNER:

@@ -93,6 +93,11 @@ class RunResult:
         The run file, if one was written.
     wall_seconds : float
         Wall-clock time of the simulation (this session only).
+    crossings : dict or None
+        Every passage of a disc's centre from one compartment to another up to the
+        end (``t, disc, species, from, to`` [k], sorted by time: see
+        :mod:`granular_clock.md.crossings`); of the whole run, earlier sessions
+        included, when there is a file.
     """
 
     config: SimulationConfig
@@ -105,6 +110,7 @@ class RunResult:
     collisions_this_session: int = 0
     event_counts: dict[str, int] = field(default_factory=dict)
     history: list[dict[str, Any]] = field(default_factory=list)
+    crossings: dict[str, np.ndarray] | None = None
 
     @property
     def collisions(self) -> int:
@@ -525,7 +531,10 @@ class Run:
         snapshots = saved.snapshots if self.snapshot_writer is not None else None
         n_frames = 0 if snapshots is None else len(snapshots["t"])
         meta = saved.checkpoint_meta
+        from granular_clock.io.crossings import read_crossings
+
         return {
+            "crossings": read_crossings(self.source, pending=False),
             "timeseries": series,
             "snapshots": snapshots,
             "checkpoint": saved.checkpoint,
@@ -591,8 +600,11 @@ class Run:
             rows = self.sampler.drain(self._shapes)
             frames = (self.snapshot_writer.drain(self.config.n_discs)
                       if self.snapshot_writer is not None else None)
-            writer.ensure_space(writer.commit_bytes(rows, frames))
+            crossings = sim.take_crossings()
+            writer.ensure_space(writer.commit_bytes(rows, frames)
+                                + sum(a.nbytes for a in crossings.values()))
             writer.append_samples(rows)
+            writer.append_crossings(crossings)
             if frames is not None:
                 writer.append_frames(frames)
             writer.append_changes(self._unwritten_changes)
@@ -715,7 +727,13 @@ class Run:
             saved = read_run(self.path, load_snapshots=False)
             timeseries = saved.timeseries
             snapshots = saved.snapshots
+            from granular_clock.io.crossings import read_crossings
+
+            crossings = read_crossings(self.path)
         else:
+            from granular_clock.md.crossings import concat_records
+
+            crossings = concat_records(sim.take_crossings(), sim.pending_crossings())
             timeseries = self.sampler.drain(self._shapes)
             timeseries["event_kinds"] = list(EVENT_KINDS)
             snapshots = None
@@ -732,6 +750,7 @@ class Run:
             collisions_this_session=collisions,
             event_counts=sim.event_counts,
             history=self.history + self.changes,
+            crossings=crossings,
         )
 
 

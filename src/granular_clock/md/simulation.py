@@ -51,6 +51,11 @@ REST_GAP = 1e-9
 STOPPED_BY_TIME = 0
 STOPPED_BY_COLLISIONS = 1
 STOPPED_BY_EVENTS = 2
+_STOPPED_BY_RECORD = 3  # (the crossing record is full: drained, and the call goes on)
+
+#: Rows of the engine's crossing record between drains (a call that fills it
+#: returns, is drained and goes on: where it stops changes nothing).
+CROSSING_ROWS = 4096
 
 
 class Simulation:
@@ -118,6 +123,11 @@ class Simulation:
         self.grid = pack_grid(levels)
         # work space of the neighbour scans (the discs of the cells in reach)
         self._scratch = np.empty(self.n + 1, dtype=np.int64)
+        # the engine's crossing record (see md/engine.py), drained after every call
+        self._xt = np.empty(CROSSING_ROWS, dtype=np.float64)
+        self._xd = np.empty((CROSSING_ROWS, 3), dtype=np.int64)
+        self._xn = np.zeros(2, dtype=np.int64)
+        self._crossings: list[tuple[np.ndarray, np.ndarray]] = []
         if state is None:
             self.state = self._initial_state()
         else:
@@ -326,11 +336,46 @@ class Simulation:
         limit = big if max_collisions is None else int(max_collisions)
         events = big if max_events is None else int(max_events)
         s = self.state
-        return int(engine.run_events(
-            float(t_stop), limit, events, s["fdisc"], s["idisc"], s["heads"], s["tree"],
-            s["tree_t"], s["rng"], s["counts"], s["clock"], self.fp, self.grid, self._scratch,
-            self.plate,
-        ))
+        while True:
+            status = int(engine.run_events(
+                float(t_stop), limit, events, s["fdisc"], s["idisc"], s["heads"], s["tree"],
+                s["tree_t"], s["rng"], s["counts"], s["clock"], self.fp, self.grid,
+                self._scratch, self.edges, self._xt, self._xd, self._xn, self.plate,
+            ))
+            self._drain_crossings()
+            if status != _STOPPED_BY_RECORD:
+                return status
+            events -= int(self._xn[1])
+
+    def _drain_crossings(self) -> None:
+        n = int(self._xn[0])
+        if n:
+            self._crossings.append((self._xt[:n].copy(), self._xd[:n].copy()))
+            self._xn[0] = 0
+
+    def take_crossings(self) -> dict[str, np.ndarray]:
+        """The crossings recorded since the last call (and forgotten here): every
+        passage of a disc's centre from one compartment to another, found when the
+        disc's flight was next brought forward (see :mod:`granular_clock.md.engine`).
+
+        Returns ``t`` [k] (exact time, float64), ``disc``, ``species``, ``from`` and
+        ``to`` [k] (int64), sorted by time.  Crossings since a disc's last event are
+        not in it yet: :meth:`pending_crossings` gives them.
+        """
+        from granular_clock.md.crossings import join_records
+
+        out = join_records(self._crossings, self.species)
+        self._crossings = []
+        return out
+
+    def pending_crossings(self) -> dict[str, np.ndarray]:
+        """The crossings made since each disc's last event, up to now (the engine
+        records them at the disc's next event): same keys as :meth:`take_crossings`."""
+        from granular_clock.md.crossings import pending_crossings
+
+        fd = self.state["fdisc"]
+        return pending_crossings(fd[:, layout.X], fd[:, layout.VX], fd[:, layout.T_LOCAL],
+                                 self.time, self.edges, self.species)
 
     # -- measuring ---------------------------------------------------------------------
     def observe(self) -> dict[str, np.ndarray]:

@@ -1,0 +1,126 @@
+"""Compartment crossings: the engine's record as arrays, the crossings still
+pending in a state, and the occupancy they imply.
+
+A *crossing* is a passage of a disc's centre over a compartment boundary (the
+sorted partition positions ``config.boundaries``; a centre at ``x`` is in
+compartment ``c``, the number of boundaries ``b <= x``, the rule of the sampled
+``occupancy``).  The engine finds each one, at its exact time, when the disc's
+flight is next brought forward (``md/engine.py``); a record is ``t`` (float64),
+``disc``, ``species``, ``from``, ``to`` (int64), one row a crossing, sorted by time.
+
+Since every flight is a straight line in ``x`` (gravity acts in ``y``), the
+crossings up to any time follow from the state: those recorded, and those
+since each disc's last event (:func:`pending_crossings`).  Replaying them from
+the compartments at the start gives the occupancy at every later time
+(:func:`replay_occupancy`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+#: The keys of a crossing record, in the order of the run file's datasets.
+CROSSING_KEYS = ("t", "disc", "species", "from", "to")
+
+
+def empty_record() -> dict[str, np.ndarray]:
+    """A record with no crossing."""
+    return {k: np.zeros(0, dtype=np.float64 if k == "t" else np.int64) for k in CROSSING_KEYS}
+
+
+def sort_record(record: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The record sorted by time (stable: a disc's crossings of one flight keep
+    their order)."""
+    order = np.argsort(record["t"], kind="stable")
+    return {k: np.asarray(record[k])[order] for k in CROSSING_KEYS}
+
+
+def join_records(chunks: Sequence[tuple[np.ndarray, np.ndarray]],
+                 species: np.ndarray) -> dict[str, np.ndarray]:
+    """The engine's drained rows (``(t [k], (disc, from, to) [k, 3])`` chunks) as one
+    record sorted by time."""
+    if not chunks:
+        return empty_record()
+    t = np.concatenate([c[0] for c in chunks])
+    d = np.concatenate([c[1] for c in chunks])
+    disc = d[:, 0].astype(np.int64)
+    return sort_record({"t": t, "disc": disc, "species": np.asarray(species)[disc],
+                        "from": d[:, 1].astype(np.int64), "to": d[:, 2].astype(np.int64)})
+
+
+def concat_records(*records: dict[str, np.ndarray] | None) -> dict[str, np.ndarray]:
+    """Several records as one, sorted by time (``None`` entries skipped)."""
+    parts = [r for r in records if r is not None and len(r["t"])]
+    if not parts:
+        return empty_record()
+    return sort_record({k: np.concatenate([np.asarray(r[k]) for r in parts])
+                        for k in CROSSING_KEYS})
+
+
+def pending_crossings(x0: np.ndarray, vx: np.ndarray, t0: np.ndarray, t: float,
+                      edges: np.ndarray, species: np.ndarray) -> dict[str, np.ndarray]:
+    """The crossings between each disc's stored flight ``(x0, vx)`` at its time
+    ``t0`` [N] and time ``t``: those the engine records at the disc's next event.
+
+    The arithmetic is the engine's (``x0 + vx (t - t0)`` for the position, ``t0 +
+    (b - x0) / vx`` for the time), so a crossing found here is the very row the
+    engine writes later.
+    """
+    x0 = np.asarray(x0, dtype=np.float64)
+    vx = np.asarray(vx, dtype=np.float64)
+    t0 = np.asarray(t0, dtype=np.float64)
+    dt = t - t0
+    x1 = np.where(dt != 0.0, x0 + vx * dt, x0)
+    rows = []
+    for e, b in enumerate(np.asarray(edges, dtype=np.float64)):
+        crossed = np.flatnonzero((x0 >= b) != (x1 >= b))
+        if crossed.size:
+            right = (x1[crossed] > x0[crossed]).astype(np.int64)
+            rows.append((t0[crossed] + (b - x0[crossed]) / vx[crossed], crossed,
+                         e + 1 - right, e + right))
+    if not rows:
+        return empty_record()
+    disc = np.concatenate([r[1] for r in rows]).astype(np.int64)
+    return sort_record({"t": np.concatenate([r[0] for r in rows]), "disc": disc,
+                        "species": np.asarray(species, dtype=np.int64)[disc],
+                        "from": np.concatenate([r[2] for r in rows]).astype(np.int64),
+                        "to": np.concatenate([r[3] for r in rows]).astype(np.int64)})
+
+
+def compartment_counts(compartment: np.ndarray, species: np.ndarray, n_species: int,
+                       n_compartments: int) -> np.ndarray:
+    """Discs of each species in each compartment, int64 ``[S, K]``."""
+    counts = np.zeros((n_species, n_compartments), dtype=np.int64)
+    np.add.at(counts, (np.asarray(species, dtype=np.int64),
+                       np.asarray(compartment, dtype=np.int64)), 1)
+    return counts
+
+
+def replay_counts(start: np.ndarray, record: dict[str, np.ndarray],
+                  times: np.ndarray) -> np.ndarray:
+    """Discs of each species in each compartment at each of ``times`` [k], from the
+    counts ``start`` [S, K] before the first crossing and the (time-sorted)
+    record: int64 ``[k, S, K]``.  A crossing at exactly a sample time counts as
+    made (as the sampled occupancy, which puts a centre on a boundary to its
+    right: a tie needs a crossing to its left there, once in ~1e16)."""
+    times = np.asarray(times, dtype=np.float64)
+    start = np.asarray(start, dtype=np.int64)
+    n_species, n_comp = start.shape
+    delta = np.zeros((len(record["t"]) + 1, n_species, n_comp), dtype=np.int64)
+    k = np.arange(1, len(record["t"]) + 1)
+    np.add.at(delta, (k, record["species"], record["from"]), -1)
+    np.add.at(delta, (k, record["species"], record["to"]), 1)
+    cumulative = np.cumsum(delta, axis=0) + start[None]
+    made = np.searchsorted(record["t"], times, side="right")
+    return cumulative[made]
+
+
+def replay_occupancy(start: np.ndarray, record: dict[str, np.ndarray],
+                     times: np.ndarray) -> np.ndarray:
+    """:func:`replay_counts` as fractions of each species, float64 ``[k, S, K]``
+    (the run file's ``occupancy``)."""
+    counts = replay_counts(start, record, times)
+    total = np.asarray(start, dtype=np.int64).sum(axis=1)
+    return counts / total[None, :, None]
