@@ -48,7 +48,9 @@ def test_round_trip_restores_every_group(run_file, run_kwargs, small_config, eve
     assert run.final["t"] == final["t"]
 
     assert run.checkpoint_meta == run_kwargs["checkpoint_meta"]
-    assert set(run.attrs) == {"created", "units", "host_note", "seeds", "elapsed", "box"}
+    cf = {"Conventions", "title", "institution", "source", "references"}
+    assert set(run.attrs) == {"created", "units", "host_note", "seeds", "elapsed", "box"} | cf
+    assert run.attrs["Conventions"] == "CF-1.10"
     assert run.attrs["box"] == [[0.0, 1.5]]
     assert run.attrs["seeds"] == [1, 2, 3]
     assert run.attrs["elapsed"] == 3.5

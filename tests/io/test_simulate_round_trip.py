@@ -21,7 +21,7 @@ def test_simulate_then_open_timeseries_gives_the_runs_series(tmp_path):
     result = simulate(config, out=path, handle_signals=False)
     ts = result.timeseries
     ds = open_timeseries(path)
-    assert ds.sizes["sample"] == 21 == len(ts["t"])
+    assert ds.sizes["t"] == 21 == len(ts["t"])
     np.testing.assert_array_equal(ds["t"].values, np.arange(21) * 2.0)
     for key in ("n_left", "temperature", "mean_height", "collisions", "events"):
         np.testing.assert_array_equal(ds[key].values, ts[key], err_msg=key)

@@ -11,19 +11,19 @@ from granular_clock.io import open_timeseries, write_run
 def test_plain_xarray_gives_named_dimensions(run_file, run_kwargs, event_kinds):
     series = run_kwargs["timeseries"]
     with xr.open_dataset(run_file, group="timeseries", engine="h5netcdf") as ds:
-        assert ds["n_left"].dims == ("sample", "species")
-        assert ds["temperature"].dims == ("sample", "species")
-        assert ds["mean_height"].dims == ("sample", "species", "side")
-        assert ds["collisions"].dims == ("sample",)
-        assert ds["events"].dims == ("sample", "kind")
-        assert "t" in ds.coords and ds["t"].dims == ("sample",)
+        assert ds["n_left"].dims == ("t", "species")
+        assert ds["temperature"].dims == ("t", "species")
+        assert ds["mean_height"].dims == ("t", "species", "side")
+        assert ds["collisions"].dims == ("t",)
+        assert ds["events"].dims == ("t", "kind")
+        assert "t" in ds.indexes and ds["t"].dims == ("t",)
         assert list(ds["species"].values) == ["small", "big"]
         assert list(ds["side"].values) == ["L", "R"]
         assert list(ds["kind"].values) == event_kinds
         np.testing.assert_array_equal(ds["t"].values, series["t"])
         np.testing.assert_array_equal(ds["mean_height"].values, series["mean_height"])
         np.testing.assert_array_equal(ds["events"].values, series["events"])
-        assert ds["t"].attrs["units"] == "sqrt(sigma1/g)"
+        assert ds["t"].attrs["units"] == "(sigma1/g)**0.5"  # pint syntax (CF stamp)
 
 
 def test_open_timeseries_selects_by_label(run_file, run_kwargs):
@@ -41,8 +41,9 @@ def test_open_timeseries_selects_by_label(run_file, run_kwargs):
 
 def test_snapshots_and_final_open_too(run_file, run_kwargs):
     with xr.open_dataset(run_file, group="snapshots", engine="h5netcdf") as ds:
-        assert ds["x"].dims == ("frame", "disc")
-        assert "t" in ds.coords
+        assert ds["x"].dims == ("t", "disc")
+        assert "t" in ds.indexes
+        np.testing.assert_array_equal(ds["species"].values, run_kwargs["final"]["species"])
         np.testing.assert_array_equal(ds["vy"].values, run_kwargs["snapshots"]["vy"])
     with xr.open_dataset(run_file, group="final", engine="h5netcdf") as ds:
         assert ds["species"].dims == ("disc",)
@@ -55,5 +56,5 @@ def test_extra_series_and_empty_runs_open(tmp_path, small_config, make_run_data)
     path = tmp_path / "run.h5"
     write_run(path, **kwargs)
     ds = open_timeseries(path)
-    assert ds.sizes["sample"] == 0
-    assert ds["profile"].dims == ("sample", "profile_dim1")
+    assert ds.sizes["t"] == 0
+    assert ds["profile"].dims == ("t", "profile_dim1")

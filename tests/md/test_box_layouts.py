@@ -253,7 +253,7 @@ def test_run_file_info_and_analyze_of_a_three_compartment_vibrating_box(tmp_path
     ts = read_run(path).timeseries
     assert ts["occupancy"].shape == (21, 2, 3) and "mean_height" not in ts
     np.testing.assert_array_equal(ts["n_left"], ts["occupancy"][:, :, 0])
-    assert result.to_xarray()["occupancy"].dims == ("sample", "species", "compartment")
+    assert result.to_xarray()["occupancy"].dims == ("t", "species", "compartment")
     assert open_timeseries(path)["compartment_height"].shape == (21, 2, 3)
     gamma = 0.4 * (2 * math.pi * 0.6) ** 2 / 1.0
     shaking = (2 * math.pi * 0.6 * 0.4) ** 2 / 1.0

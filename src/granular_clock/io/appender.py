@@ -3,7 +3,11 @@
 A :class:`RunAppender` keeps the run file open for the run's whole life in
 HDF5's single-writer/multiple-reader (SWMR) mode.  The layout is the run file's
 (``docs/files.md``), with every time series and snapshot dataset chunked and
-growing along its first axis, and the checkpoint in two slots:
+growing along its first axis, the dimension ``t`` (the dataset ``t`` of its
+group, a netCDF coordinate variable), the CF attributes and the per-disc
+constants of the snapshots (``species``, ``diameter`` [disc], which do not grow)
+stamped by :func:`granular_clock.io.conventions.stamp_conventions` before SWMR
+mode starts, and the checkpoint in two slots:
 
     /checkpoint/slot0/<name>, /checkpoint/slot1/<name>
                               engine state arrays (bit for bit) and the state's
@@ -48,7 +52,9 @@ import h5py
 import numpy as np
 
 from granular_clock.config import SimulationConfig
+from granular_clock.errors import UserInputError
 from granular_clock.io.atomic import fsync_path, temporary_path
+from granular_clock.io.conventions import cf_units, stamp_conventions
 from granular_clock.io.runfile import (
     FINAL_LAYOUT,
     SIDES,
@@ -240,9 +246,13 @@ class RunAppender:
         written, so an existing file is replaced only by a readable one.
     config : SimulationConfig
     series : mapping
-        Every time series: ``name -> (dims, dtype)`` with ``dims`` the axes after
-        the sample axis (names among ``species``, ``side``, ``compartment``,
+        Every time series (``t`` among them): ``name -> (dims, dtype)`` or
+        ``(dims, dtype, units, description)``, with ``dims`` the axes after the
+        sample axis ``t`` (names among ``species``, ``side``, ``compartment``,
         ``kind`` or ``<name>_dim<k>`` for others) and their sizes in ``sizes``.
+        The units and descriptions of the series of ``docs/files.md`` are the
+        layout's; the others' ``units`` must parse with
+        :data:`granular_clock.units.ureg`.
     sizes : mapping
         Size of each dimension named in ``series``.
     event_kinds : list of str
@@ -314,7 +324,7 @@ class RunAppender:
         group = f.create_group("timeseries")
         group.attrs["description"] = (
             "observables sampled every sample_interval of simulated time")
-        scales = {"sample": _unlimited_dimension(group, "sample")}
+        scales: dict[str, h5py.Dataset] = {}  # "sample": the dataset t
         labels = {
             "species": ([s.name for s in config.species], "species names"),
             "side": (list(SIDES), "box: L = left (x < W/2), R = right (x > W/2)"),
@@ -324,7 +334,10 @@ class RunAppender:
             "kind": (list(event_kinds), "event kinds"),
         }
         self._series: dict[str, h5py.Dataset] = {}
-        for name, (dims, dtype) in series.items():
+        # t first: the dimension (netCDF coordinate variable) of every series
+        names = ["t", *(name for name in series if name != "t")]
+        for name in names:
+            dims, dtype, *described = series[name]
             for dim in dims:
                 if dim not in scales:
                     if dim in labels:
@@ -336,12 +349,22 @@ class RunAppender:
             if data is not None:
                 data = np.asarray(data, dtype=dtype)[: commit["n_samples"]]
             dataset = _growing(group, name, row, dtype, data)
-            _attach(dataset, [scales[d] for d in ("sample", *dims)])
+            if name == "t":
+                dataset.make_scale("t")
+                scales["sample"] = dataset
+            else:
+                _attach(dataset, [scales[d] for d in ("sample", *dims)])
             if name in TIMESERIES_LAYOUT:
                 dataset.attrs["units"] = TIMESERIES_LAYOUT[name][2]
                 dataset.attrs["description"] = TIMESERIES_LAYOUT[name][3]
-            if name != "t":
-                dataset.attrs["coordinates"] = "t"
+            elif described:  # an observable of the user's
+                units, description = described
+                try:
+                    cf_units(units)
+                except ValueError as exc:
+                    raise UserInputError(f"observable {name!r}: {exc}") from None
+                dataset.attrs["units"] = units
+                dataset.attrs["description"] = description or name
             if name == "events":
                 dataset.attrs["kinds"] = json.dumps(list(event_kinds))
             self._series[name] = dataset
@@ -349,22 +372,20 @@ class RunAppender:
 
         snaps = f.create_group("snapshots")
         snaps.attrs["description"] = "full states every snapshot_interval of simulated time"
-        frame = _unlimited_dimension(snaps, "frame")
         disc = _fixed_dimension(snaps, "disc", self.n_discs)
         sn_prefix = prefix.get("snapshots") or {}
         self._frames: dict[str, h5py.Dataset] = {}
-        for name in SNAPSHOT_LAYOUT:
+        for name in SNAPSHOT_LAYOUT:  # t first: the dimension of the others
             data = sn_prefix.get(name)
             if data is not None:
                 data = np.asarray(data, dtype=np.float64)[: commit["n_frames"]]
             if name == "t":
-                dataset = _growing(snaps, name, (), np.float64, data)
-                _attach(dataset, [frame])
+                dataset = frame = _growing(snaps, name, (), np.float64, data)
+                frame.make_scale("t")
             else:
                 dataset = _growing(snaps, name, (self.n_discs,), np.float64, data,
                                    **SNAPSHOT_COMPRESSION)
                 _attach(dataset, [frame, disc])
-                dataset.attrs["coordinates"] = "t"
             dataset.attrs["units"], dataset.attrs["description"] = SNAPSHOT_LAYOUT[name]
             self._frames[name] = dataset
         self.n_frames = 0 if commit is None else commit["n_frames"]
@@ -389,6 +410,8 @@ class RunAppender:
 
         changes = f.create_dataset("changes", shape=(0,), maxshape=(None,), chunks=(64,),
                                    dtype=f"S{CHANGE_BYTES}", fletcher32=True)
+        # a named dimension: netCDF readers need none of their own ("phony") for it
+        changes.dims[0].attach_scale(_unlimited_dimension(f, "change"))
         changes.attrs["description"] = (
             "changes made to a running simulation (user actions, the live view): one "
             "JSON record per row, also listed in the history by read_run")
@@ -436,6 +459,9 @@ class RunAppender:
             self._write_commit(0, commit["next_sample"], commit["next_snapshot"], state, 0, 0)
         else:  # generation 0, slot -1: no checkpoint yet
             self._write_commit(-1, 0, 0, {}, 0, 0)
+        # CF attributes and the per-disc constants of /snapshots, before SWMR
+        # mode (which allows no new objects or attributes)
+        stamp_conventions(f)
 
     # -- writing -----------------------------------------------------------------------
     def ensure_space(self, nbytes: int) -> None:
@@ -540,7 +566,7 @@ class RunAppender:
         self.close()
         with h5py.File(self.path, "r+") as f:
             f["final"].attrs["t"] = np.float64(final["t"])
-            f.attrs["complete"] = np.bool_(True)
+            f.attrs["complete"] = np.int8(1)  # not bool: netCDF-C drops those
             f.attrs["stopped_by"] = np.bytes_(stopped_by.ljust(16)[:16])
             f.attrs["final_collisions"] = np.int64(final_collisions)
 

@@ -1,32 +1,40 @@
 """CF conventions for the run files: :func:`stamp_conventions`.
 
-The run file's writer calls :func:`stamp_conventions` on the open
-:class:`h5py.File` once its groups are written; the function only adds or
-rewrites attributes (and the two per-disc tables of the snapshots), so it can
-be called again on a file already stamped and leaves the data untouched.
-What it stamps, for the readers of the CF conventions (xarray, cf_xarray,
-pint-xarray, netCDF-C through netCDF4):
+Both writers of run files (:func:`granular_clock.io.write_run` and
+:class:`granular_clock.io.appender.RunAppender`) build ``t`` as the dimension of
+``/timeseries`` and ``/snapshots`` and call :func:`stamp_conventions` on the open
+:class:`h5py.File` once its groups are written (the appender before the file
+goes into SWMR mode, so nothing is added while it is appended to).  The function
+only adds or rewrites attributes, plus the two per-disc tables of the snapshots
+(and, on a file of the layout before the conventions, makes ``t`` the
+dimension), so it can be called again on a file already stamped and leaves the
+data untouched.  What it stamps, for the readers of the CF conventions (xarray,
+cf_xarray, pint-xarray, netCDF-C through netCDF4):
 
 - root: ``Conventions = "CF-1.10"``, ``title``, ``institution``, ``source``
-  (``granular_clock <version>``), ``references`` (the paper); the root
-  attribute ``complete`` is rewritten as an ``int8`` 0/1, because netCDF-C
-  drops boolean attributes (``read_run`` reads both forms).
+  (``granular_clock <version>``), ``references`` (the paper); no boolean
+  attribute, because netCDF-C drops them: ``complete`` is an ``int8`` 0/1, any
+  other boolean JSON ``true``/``false`` named in ``json_attrs`` (``read_run``
+  reads every form).
 - every dataset of ``/timeseries``, ``/snapshots`` and ``/final``: ``long_name``
   (from its ``description``) and ``units`` in pint's syntax, which
   :data:`granular_clock.units.ureg` parses (``sqrt(sigma1/g)`` becomes
   ``(sigma1/g)**0.5``, ``m g sigma1`` becomes ``m*g*sigma1``; the table is
   :data:`UNITS`).
 - the time ``t`` of ``/timeseries`` and ``/snapshots``: ``axis = "T"``,
-  ``standard_name = "time"``.  With ``index_time=True`` it also becomes the
-  dimension of its group (a netCDF coordinate variable, so xarray makes it an
-  index: ``ds.sel(t=...)``, ``ds.cf.sel(T=...)``), in place of the value-less
-  ``sample`` and ``frame`` dimensions; the default keeps those (the layout of
-  ``docs/files.md``, whose readers select by ``sample``).
+  ``standard_name = "time"``, and the dimension of its group (a netCDF
+  coordinate variable, so xarray makes it an index: ``ds.sel(t=...)``,
+  ``ds.cf.sel(T=...)``).  Files of the layout before the conventions had the
+  value-less dimensions ``sample`` and ``frame`` instead; with
+  ``index_time=True`` (the default) stamping such a file replaces them by ``t``.
 - species as CF flags: ``/final/species`` gets ``flag_values`` (``0 .. S-1``)
   and ``flag_meanings`` (the species names, whitespace replaced by ``_``), and
   ``/snapshots`` gets ``species`` and ``diameter`` along ``disc`` (copied from
-  ``/final``: species and sizes do not change during a run), so that every
-  snapshot says which disc is what.
+  ``/final``: species and sizes do not change during a run), named in the
+  ``coordinates`` of every ``[t, disc]`` field, so that every snapshot says
+  which disc is what.  They are not rows of the snapshots: the appender grows
+  only ``t`` and the ``[t, disc]`` fields, and the readers read only those as
+  rows.
 
 Units: :data:`UNITS`; lengths in ``sigma1``, masses in ``m``, times in
 ``(sigma1/g)**0.5``.
@@ -34,8 +42,10 @@ Units: :data:`UNITS`; lengths in ``sigma1``, masses in ``m``, times in
 
 from __future__ import annotations
 
+import json
 import re
-from typing import Any
+from collections.abc import Mapping
+from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
@@ -43,7 +53,14 @@ import numpy as np
 from granular_clock._version import __version__
 from granular_clock.units import UNIT_STRINGS, ureg
 
+if TYPE_CHECKING:  # pragma: no cover
+    import xarray
+
 CONVENTIONS = "CF-1.10"
+
+#: Per-disc constants of ``/snapshots`` (``[disc]``, copied from ``/final``):
+#: auxiliary coordinates of every snapshot field.
+SNAPSHOT_CONSTANTS = ("species", "diameter")
 
 #: Unit strings of the layout (``docs/files.md``) -> what is stamped (pint syntax).
 UNITS: dict[str, str] = {
@@ -97,7 +114,36 @@ def flag_meanings(names: list[str]) -> str:
     return " ".join(re.sub(r"\s+", "_", name.strip()) or "_" for name in names)
 
 
-def stamp_conventions(h5file: h5py.File, *, index_time: bool = False) -> None:
+def cf_attrs(name: str, attrs: Mapping[str, Any]) -> dict[str, Any]:
+    """The CF attributes of variable ``name`` with attributes ``attrs``:
+    ``long_name`` (from ``description``), ``units`` in pint syntax and, for ``t``,
+    ``axis = "T"`` and ``standard_name = "time"``.
+
+    Raises
+    ------
+    ValueError
+        If ``attrs["units"]`` does not parse with :data:`granular_clock.units.ureg`.
+    """
+    out: dict[str, Any] = {}
+    if "description" in attrs and "long_name" not in attrs:
+        out["long_name"] = _text(attrs["description"])
+    if "units" in attrs:
+        out["units"] = cf_units(_text(attrs["units"]))
+    if name == "t":
+        out["axis"] = "T"
+        out["standard_name"] = "time"
+    return out
+
+
+def cf_dataset(dataset: xarray.Dataset) -> xarray.Dataset:
+    """``dataset`` (a time series in memory) with the CF attributes of
+    :func:`cf_attrs` on every variable, in place; returned for chaining."""
+    for name, variable in dataset.variables.items():
+        variable.attrs.update(cf_attrs(str(name), variable.attrs))
+    return dataset
+
+
+def stamp_conventions(h5file: h5py.File, *, index_time: bool = True) -> None:
     """Stamp the CF attributes onto an open run file (mode ``"w"`` or ``"r+"``).
 
     Parameters
@@ -107,7 +153,8 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = False) -> None:
         (``/snapshots`` optional), open for writing.
     index_time : bool
         Make ``t`` the dimension of ``/timeseries`` and ``/snapshots`` (an index
-        coordinate) instead of ``sample`` and ``frame``.
+        coordinate) instead of ``sample`` and ``frame`` (the layout before the
+        CF conventions; the writers of today build ``t`` so).
 
     Raises
     ------
@@ -120,8 +167,7 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = False) -> None:
     f.attrs["institution"] = "granular_clock"
     f.attrs["source"] = f"granular_clock {__version__}"
     f.attrs["references"] = REFERENCES
-    if "complete" in f.attrs:
-        f.attrs["complete"] = np.int8(bool(f.attrs["complete"]))
+    _no_boolean_root_attributes(f)
     names = _species_names(f)
     for group_name in _GROUPS:
         if group_name not in f:
@@ -130,13 +176,10 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = False) -> None:
         for key, dataset in group.items():
             if not isinstance(dataset, h5py.Dataset) or _is_pure_dimension(dataset):
                 continue
-            if "description" in dataset.attrs:
-                dataset.attrs["long_name"] = _text(dataset.attrs["description"])
-            if "units" in dataset.attrs:
-                dataset.attrs["units"] = cf_units(_text(dataset.attrs["units"]))
-            if key == "t":
-                dataset.attrs["axis"] = "T"
-                dataset.attrs["standard_name"] = "time"
+            attrs = {k: dataset.attrs[k] for k in ("description", "units")
+                     if k in dataset.attrs}
+            for name, value in cf_attrs(key, attrs).items():
+                dataset.attrs[name] = value
     if "final" in f and "species" in f["final"] and names is not None:
         species = f["final/species"]
         species.attrs["flag_values"] = np.arange(len(names), dtype=species.dtype)
@@ -150,22 +193,60 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = False) -> None:
                 _time_as_dimension(f[group_name], dimension)
 
 
-def _species_names(f: h5py.File) -> list[str] | None:
-    import json
+def _no_boolean_root_attributes(f: h5py.File) -> None:
+    """netCDF-C drops boolean attributes: ``complete`` becomes ``int8`` 0/1, any
+    other boolean JSON ``true``/``false``, named in ``json_attrs`` (so ``read_run``
+    decodes it to a bool again)."""
+    json_names = json.loads(_text(f.attrs.get("json_attrs", "[]")))
+    changed = False
+    for key in list(f.attrs):
+        value = f.attrs[key]
+        if not isinstance(value, bool | np.bool_):
+            continue
+        if key == "complete":
+            f.attrs[key] = np.int8(bool(value))
+        else:
+            f.attrs[key] = json.dumps(bool(value))
+            if key not in json_names:
+                json_names.append(key)
+                changed = True
+    if changed:
+        f.attrs["json_attrs"] = json.dumps(json_names)
 
+
+def _species_names(f: h5py.File) -> list[str] | None:
     if "species_names" not in f.attrs:
         return None
     return list(json.loads(_text(f.attrs["species_names"])))
 
 
+def _coordinates(dataset: h5py.Dataset, *, add: tuple[str, ...] = (),
+                 remove: tuple[str, ...] = ()) -> None:
+    """Add and remove names of the CF attribute ``coordinates`` of ``dataset``."""
+    names = _text(dataset.attrs.get("coordinates", "")).split()
+    names = [n for n in names if n not in remove] + [n for n in add if n not in names]
+    if names:
+        dataset.attrs["coordinates"] = " ".join(names)
+    elif "coordinates" in dataset.attrs:
+        del dataset.attrs["coordinates"]
+
+
 def _per_disc_tables(f: h5py.File) -> None:
-    """``/snapshots/species`` and ``/snapshots/diameter`` along ``disc``, from ``/final``."""
+    """``/snapshots/species`` and ``/snapshots/diameter`` along ``disc``, from
+    ``/final`` (species and sizes do not change during a run), named in the
+    ``coordinates`` of every ``[frame, disc]`` field.  They are not rows: the
+    appender grows only the fields, and the readers read only ``t`` and the
+    two-dimensional datasets of ``/snapshots`` as rows."""
     snapshots, final = f["snapshots"], f["final"]
     if "disc" not in snapshots:
         return
     disc = snapshots["disc"]
-    for key in ("species", "diameter"):
-        if key in snapshots or key not in final:
+    present = []
+    for key in SNAPSHOT_CONSTANTS:
+        if key not in final:
+            continue
+        present.append(key)
+        if key in snapshots:
             continue
         source = final[key]
         dataset = snapshots.create_dataset(key, data=source[()])
@@ -173,6 +254,9 @@ def _per_disc_tables(f: h5py.File) -> None:
             if name not in ("DIMENSION_LIST", "REFERENCE_LIST"):
                 dataset.attrs[name] = value
         dataset.dims[0].attach_scale(disc)
+    for dataset in snapshots.values():
+        if isinstance(dataset, h5py.Dataset) and dataset.ndim == 2:
+            _coordinates(dataset, add=tuple(present))
 
 
 def _time_as_dimension(group: h5py.Group, dimension: str) -> None:
@@ -193,7 +277,6 @@ def _time_as_dimension(group: h5py.Group, dimension: str) -> None:
     for dataset in users:
         dataset.dims[0].detach_scale(old)
         dataset.dims[0].attach_scale(t)
-        if _text(dataset.attrs.get("coordinates", "")) == "t":
-            del dataset.attrs["coordinates"]
+        _coordinates(dataset, remove=("t",))
     if old is not None:
         del group[dimension]

@@ -5,21 +5,27 @@ The layout is documented in ``docs/files.md``; in short::
     /                     attrs: format, format_version, package_version, config,
                           complete, units, species_names, created, <config scalars>,
                           <extra attributes>
-    /timeseries/t         [sample]                  float64
-    /timeseries/n_left    [sample, species]         float64
-    /timeseries/temperature [sample, species]       float64
-    /timeseries/mean_height [sample, species, side] float64   (two compartments)
+    /timeseries/t         [t]                       float64   (the dimension t)
+    /timeseries/n_left    [t, species]              float64
+    /timeseries/temperature [t, species]            float64
+    /timeseries/mean_height [t, species, side]      float64   (two compartments)
     /timeseries/occupancy, compartment_temperature, compartment_height
-                          [sample, species, compartment] float64
-    /timeseries/collisions  [sample]                int64
-    /timeseries/events      [sample, kind]          int64   (attr kinds)
-    /snapshots/t, x, y, vx, vy   [frame], [frame, disc]      (optional)
+                          [t, species, compartment] float64
+    /timeseries/collisions  [t]                     int64
+    /timeseries/events      [t, kind]               int64   (attr kinds)
+    /snapshots/t, x, y, vx, vy   [t], [t, disc]              (optional)
+    /snapshots/species, diameter [disc]             per-disc constants (from /final)
     /final/x, y, vx, vy, diameter, mass  [disc] float64; species [disc] int32; attr t
     /checkpoint/<name>    engine state, stored bit for bit; attr meta (optional)
 
-Dimensions are HDF5 dimension scales in the netCDF-4 convention, so
-``xarray.open_dataset(path, group="timeseries", engine="h5netcdf")`` gives named
-dimensions ``sample``, ``species``, ``side``, ``kind`` with ``t`` as a coordinate.
+Dimensions are HDF5 dimension scales in the netCDF-4 convention, and the file
+carries the CF conventions (:mod:`granular_clock.io.conventions`), so
+``xarray.open_dataset(path, group="timeseries")`` gives named dimensions with
+``t`` as the index (cf_xarray's T axis), ``species``, ``side``, ``kind``, and
+units that :data:`granular_clock.units.ureg` parses.  (Files written before
+the conventions have a value-less ``sample`` and ``frame`` dimension instead of
+``t``; every reader here reads both.)  The first axis of the layouts below,
+named ``sample``, is the dimension ``t`` in the file.
 
 Every write goes through :func:`granular_clock.io.atomic.atomic_write`: a crash at
 any instant leaves the previous complete file or the new complete file.
@@ -44,6 +50,7 @@ from granular_clock import __version__
 from granular_clock.config import SimulationConfig
 from granular_clock.errors import FileFormatError
 from granular_clock.io.atomic import atomic_write
+from granular_clock.io.conventions import SNAPSHOT_CONSTANTS, stamp_conventions
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray
@@ -261,8 +268,9 @@ def write_run(
     complete : bool
         Whether the run reached its stop condition.
     extra_attrs : mapping, optional
-        More root attributes; numbers, strings and bools are stored as they are,
-        anything else JSON-encoded (and decoded again by :func:`read_run`).
+        More root attributes; numbers and strings are stored as they are,
+        anything else (bools too: netCDF-C drops boolean attributes)
+        JSON-encoded, and decoded again by :func:`read_run`.
 
     Raises
     ------
@@ -296,6 +304,7 @@ def write_run(
             _write_final(f, prepared_final, final_time)
             if prepared_checkpoint is not None:
                 _write_checkpoint(f, prepared_checkpoint, meta_json)
+            stamp_conventions(f)
 
 
 def _prepare_root_attrs(
@@ -307,14 +316,17 @@ def _prepare_root_attrs(
         "format_version": np.int64(WHOLE_FILE_FORMAT_VERSION),
         "package_version": __version__,
         "config": config.to_json(),
-        "complete": np.bool_(bool(complete)),
+        # int8, not bool: netCDF-C drops boolean attributes
+        "complete": np.int8(bool(complete)),
         "units": json.dumps(UNITS),
         "species_names": json.dumps([s.name for s in config.species]),
         "created": datetime.now(UTC).isoformat(timespec="seconds"),
     }
     # Convenience copies of the scalar config fields; None (unset) is left out.
     for key, value in config_dict.items():
-        if isinstance(value, bool | int | float | str):
+        if isinstance(value, bool):
+            attrs[key] = np.int8(value)  # netCDF-C drops boolean attributes
+        elif isinstance(value, int | float | str):
             attrs[key] = value
     json_names: list[str] = []
     for key, value in (extra_attrs or {}).items():
@@ -327,8 +339,12 @@ def _prepare_root_attrs(
                 f"extra attribute {key!r} clashes with a reserved root attribute; "
                 f"reserved: {sorted(set(_RESERVED_ROOT_ATTRS) | set(config_dict))}"
             )
-        if isinstance(value, bool | np.bool_ | str):
+        if isinstance(value, str):
             attrs[key] = value
+        elif isinstance(value, bool | np.bool_):
+            # JSON true/false (decoded to bool by read_run): netCDF-C drops bools
+            attrs[key] = json.dumps(bool(value))
+            json_names.append(key)
         elif isinstance(value, int | float | np.integer | np.floating):
             attrs[key] = value
         else:
@@ -454,8 +470,10 @@ def _prepare_snapshots(snapshots: Mapping[str, Any], n_discs: int) -> dict[str, 
     for key, value in snapshots.items():
         if key == "t":
             continue
-        if not isinstance(key, str) or not key or "/" in key or key in ("frame", "disc"):
-            raise ValueError(f"bad snapshots key {key!r}")
+        if (not isinstance(key, str) or not key or "/" in key
+                or key in ("frame", "disc", *SNAPSHOT_CONSTANTS)):
+            raise ValueError(f"bad snapshots key {key!r} (species and diameter are "
+                             "taken from final)")
         name = f"snapshots[{key!r}]"
         if key in SNAPSHOT_LAYOUT:
             array = _as_real_array(value, name, np.float64)
@@ -503,6 +521,13 @@ def _attach(dataset: h5py.Dataset, scales: list[h5py.Dataset]) -> None:
         dataset.dims[axis].attach_scale(scale)
 
 
+def _time_coordinate(dataset: h5py.Dataset) -> h5py.Dataset:
+    """Make ``dataset`` (the group's ``t``) the group's first dimension: a netCDF-4
+    coordinate variable, which xarray makes an index (``ds.sel(t=...)``)."""
+    dataset.make_scale("t")
+    return dataset
+
+
 def _write_timeseries(
     f: h5py.File,
     series: dict[str, np.ndarray],
@@ -511,9 +536,9 @@ def _write_timeseries(
 ) -> None:
     group = f.create_group("timeseries")
     group.attrs["description"] = "observables sampled every sample_interval of simulated time"
-    n_samples = series["t"].shape[0]
+    t = group.create_dataset("t", data=series["t"])
     scales = {
-        "sample": _pure_dimension(group, "sample", n_samples),
+        "sample": _time_coordinate(t),
         "species": _label_dimension(
             group, "species", [s.name for s in config.species], "species names"
         ),
@@ -529,7 +554,7 @@ def _write_timeseries(
     if event_kinds is not None:
         scales["kind"] = _label_dimension(group, "kind", event_kinds, "event kinds")
     for key, array in series.items():
-        dataset = group.create_dataset(key, data=array)
+        dataset = t if key == "t" else group.create_dataset(key, data=array)
         if key in TIMESERIES_LAYOUT:
             dims, _, units, description = TIMESERIES_LAYOUT[key]
             dataset.attrs["units"] = units
@@ -539,9 +564,8 @@ def _write_timeseries(
                 _extra_dimension(group, scales, f"{key}_dim{axis}", size)
                 for axis, size in enumerate(array.shape[1:], start=1)
             )
-        _attach(dataset, [scales[d] for d in dims])
         if key != "t":
-            dataset.attrs["coordinates"] = "t"
+            _attach(dataset, [scales[d] for d in dims])
         if key == "events":
             dataset.attrs["kinds"] = json.dumps(event_kinds)
 
@@ -552,18 +576,17 @@ def _extra_dimension(group: h5py.Group, scales: dict, name: str, size: int) -> s
 
 
 def _write_snapshots(f: h5py.File, snapshots: dict[str, np.ndarray]) -> None:
+    """The snapshots along the dimension ``t`` (per-disc constants are added by
+    :func:`~granular_clock.io.conventions.stamp_conventions` from ``/final``)."""
     group = f.create_group("snapshots")
     group.attrs["description"] = "full states every snapshot_interval of simulated time"
-    n_frames, n_discs = snapshots["x"].shape
-    frame = _pure_dimension(group, "frame", n_frames)
+    n_discs = snapshots["x"].shape[1]
+    frame = _time_coordinate(group.create_dataset("t", data=snapshots["t"]))
     disc = _pure_dimension(group, "disc", n_discs)
     for key, array in snapshots.items():
-        dataset = group.create_dataset(key, data=array)
-        if key == "t":
-            _attach(dataset, [frame])
-        else:
+        dataset = frame if key == "t" else group.create_dataset(key, data=array)
+        if key != "t":
             _attach(dataset, [frame, disc])
-            dataset.attrs["coordinates"] = "t"
         if key in SNAPSHOT_LAYOUT:
             dataset.attrs["units"], dataset.attrs["description"] = SNAPSHOT_LAYOUT[key]
 
@@ -646,6 +669,15 @@ def _check_format(f: h5py.File, path: Path) -> None:
             f"run file '{path}' has format_version {version}, newer than this "
             f"granular_clock {__version__} reads (up to {FORMAT_VERSION}); upgrade the package"
         )
+
+
+def _snapshot_skip(group: h5py.Group) -> tuple[str, ...]:
+    """The datasets of ``/snapshots`` that are not rows of snapshots: the
+    dimensions ``frame`` (files before the CF conventions) and ``disc``, and the
+    per-disc constants (``species``, ``diameter`` [disc]).  Rows are ``t``
+    [frames] and the ``[frames, N]`` fields."""
+    return tuple(key for key, item in group.items()
+                 if isinstance(item, h5py.Dataset) and key != "t" and item.ndim < 2)
 
 
 def _read_group(group: h5py.Group, skip: tuple[str, ...] = (),
@@ -736,7 +768,8 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
     snapshots = None
     if "snapshots" in f:
         if load_snapshots:
-            snapshots = _read_group(f["snapshots"], skip=("frame", "disc"), rows=frames)
+            snapshots = _read_group(f["snapshots"], skip=_snapshot_skip(f["snapshots"]),
+                                    rows=frames)
             if frames == 0:  # an append-only file of a run without snapshots
                 snapshots = None
         elif "t" in f["snapshots"] and (frames if frames is not None
@@ -823,7 +856,8 @@ class LazySnapshots(Mapping):
         self.path = Path(path)
         self.frames = frames
         with _open(self.path) as f:
-            self._keys = [k for k in f["snapshots"] if k not in ("frame", "disc")]
+            skip = _snapshot_skip(f["snapshots"])
+            self._keys = [k for k in f["snapshots"] if k not in skip]
             if self.frames is None:
                 self.frames = int(f["snapshots/t"].shape[0])
 
@@ -861,11 +895,15 @@ def read_root_attrs(path: str | Path) -> dict[str, Any]:
 def open_timeseries(path: str | Path) -> xarray.Dataset:
     """The ``/timeseries`` group as an in-memory :class:`xarray.Dataset`.
 
-    Dimensions: ``sample``, ``species`` (coordinate: species names), ``side``
-    (coordinate ``["L", "R"]``) and ``kind`` (event kind names); ``t`` is a
-    coordinate along ``sample``.  The root attributes of the file (format,
-    package version, config JSON, ``complete`` as 0/1, ...) are the dataset's
-    attributes.  The data is loaded and the file closed.
+    Dimensions: ``t`` (the sample times, an index: ``ds.sel(t=...)``),
+    ``species`` (coordinate: species names), ``side`` (coordinate ``["L",
+    "R"]``), ``compartment`` and ``kind`` (event kind names).  Every variable
+    has the CF attributes ``units`` (pint syntax, :data:`granular_clock.units.ureg`)
+    and ``long_name``, ``t`` also ``axis = "T"``, for files written before the
+    CF conventions too (their ``sample`` dimension becomes ``t``).  The root
+    attributes of the file (format, package version, config JSON, ``complete``
+    as 0/1, ...) are the dataset's attributes.  The data is loaded and the file
+    closed.
 
     Parameters
     ----------
@@ -880,6 +918,7 @@ def open_timeseries(path: str | Path) -> xarray.Dataset:
     import xarray
 
     from granular_clock.io.appender import read_commit
+    from granular_clock.io.conventions import cf_dataset
 
     path = Path(path)
     root = read_root_attrs(path)
@@ -889,18 +928,19 @@ def open_timeseries(path: str | Path) -> xarray.Dataset:
             commit = read_commit(f)
         except ValueError as exc:
             raise FileFormatError(f"run file '{path}': {exc}") from exc
+    options: dict[str, Any] = {"driver_kwds": {"swmr": True}} if live else {}
     try:
-        with xarray.open_dataset(
-            path, group="timeseries", engine="h5netcdf", phony_dims="access",
-            **({"driver_kwds": {"swmr": True}} if live else {}),
-        ) as dataset:
+        with xarray.open_dataset(path, group="timeseries", engine="h5netcdf",
+                                 phony_dims="access", **options) as dataset:
+            dimension = str(dataset["t"].dims[0])  # "sample" before the CF conventions
             if commit is not None:  # only the committed rows of an append-only file
-                dataset = dataset.isel(sample=slice(0, commit["n_samples"]))
+                dataset = dataset.isel({dimension: slice(0, commit["n_samples"])})
             dataset = dataset.load()
     except (OSError, KeyError, ValueError) as exc:
         raise FileFormatError(f"run file '{path}': cannot open /timeseries: {exc}") from exc
-    if "t" in dataset.data_vars:
-        dataset = dataset.set_coords("t")
+    if dimension != "t":
+        dataset = dataset.swap_dims({dimension: "t"})
+    dataset = cf_dataset(dataset)
     if commit is not None:
         root["complete"] = bool(commit["complete"])
         root["final_collisions"] = commit["final_collisions"]

@@ -27,7 +27,7 @@ import time as _time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -41,6 +41,9 @@ from granular_clock.md.simulation import (
     Simulation,
 )
 from granular_clock.md.triggers import NEVER_COLLISIONS, EveryCall, Trigger
+
+if TYPE_CHECKING:  # pragma: no cover
+    import xarray
 
 log = logging.getLogger("granular_clock.run")
 
@@ -120,30 +123,47 @@ class RunResult:
     def species_names(self) -> list[str]:
         return [s.name for s in self.config.species]
 
-    def to_xarray(self):
-        """The time series as an :class:`xarray.Dataset` (dims sample, species, side)."""
+    def to_xarray(self) -> xarray.Dataset:
+        """The time series as an :class:`xarray.Dataset`, as
+        :func:`granular_clock.io.open_timeseries` gives them from the run file:
+        dimension ``t`` (an index coordinate, the T axis for cf_xarray),
+        ``species``, ``side``, ``compartment`` and ``kind``; CF ``units`` (pint
+        syntax, :data:`granular_clock.units.ureg`) and ``long_name`` on every
+        variable of the layout; the other series with their own axes
+        ``<name>_dim<k>``."""
         import xarray as xr
 
+        from granular_clock.io.conventions import cf_dataset
+        from granular_clock.io.runfile import TIMESERIES_LAYOUT
+
         ts = self.timeseries
-        coords = {
-            "t": ("sample", ts["t"]),
+        coords: dict[str, Any] = {"t": ("t", np.asarray(ts["t"]))}
+        labels = {
             "species": self.species_names,
-            "kind": list(ts["event_kinds"]),
+            "side": ["L", "R"],
+            "compartment": [str(k) for k in range(self.config.n_compartments)],
+            "kind": list(ts.get("event_kinds") or ()),
         }
-        data = {
-            "n_left": (("sample", "species"), ts["n_left"]),
-            "temperature": (("sample", "species"), ts["temperature"]),
-            "collisions": (("sample",), ts["collisions"]),
-            "events": (("sample", "kind"), ts["events"]),
-        }
-        if "mean_height" in ts:  # two compartments
-            coords["side"] = ["L", "R"]
-            data["mean_height"] = (("sample", "species", "side"), ts["mean_height"])
-        for key in ("occupancy", "compartment_temperature", "compartment_height"):
-            if key in ts:
-                coords["compartment"] = list(range(self.config.n_compartments))
-                data[key] = (("sample", "species", "compartment"), ts[key])
-        return xr.Dataset(data, coords=coords, attrs={"config": self.config.to_json()})
+        data = {}
+        for key, value in ts.items():
+            if key in ("t", "event_kinds"):
+                continue
+            value = np.asarray(value)
+            if key in TIMESERIES_LAYOUT:
+                dims = ("t", *TIMESERIES_LAYOUT[key][0][1:])
+                attrs = {"units": TIMESERIES_LAYOUT[key][2],
+                         "description": TIMESERIES_LAYOUT[key][3]}
+            else:
+                dims = ("t", *(f"{key}_dim{k}" for k in range(1, value.ndim)))
+                attrs = {}
+            for dim in dims[1:]:
+                if dim in labels:
+                    coords[dim] = labels[dim]
+            data[key] = xr.Variable(dims, value, attrs)
+        units, description = TIMESERIES_LAYOUT["t"][2:]
+        dataset = xr.Dataset(data, coords=coords, attrs={"config": self.config.to_json()})
+        dataset["t"].attrs.update(units=units, description=description)
+        return cf_dataset(dataset)
 
     def _repr_html_(self) -> str:
         from granular_clock.notebook import run_html
@@ -562,7 +582,7 @@ class Run:
                 if sizes.setdefault(dim, size) != size:
                     raise UserInputError(f"observable {o.name!r}: axis {dim!r} has size "
                                          f"{size} here and {sizes[dim]} elsewhere")
-            series[o.name] = (o.dims, o.dtype)
+            series[o.name] = (o.dims, o.dtype, o.units, o.description)
         sim = self.sim
         try:
             self._writer = RunAppender(
