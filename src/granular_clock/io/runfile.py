@@ -37,7 +37,7 @@ energies (and temperatures) in ``m g sigma1``.
 from __future__ import annotations
 
 import json
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
 from pathlib import Path
@@ -182,8 +182,11 @@ class RunData:
         float64, ``mean_height`` [samples, species, 2] float64, ``collisions``
         [samples] int64, ``events`` [samples, kinds] int64, any other series the
         writer stored; plus ``event_kinds`` (list of str) when ``events`` is there.
-    snapshots : dict or None
-        ``t`` [k], ``x``, ``y``, ``vx``, ``vy`` [k, N] float64, or ``None``.
+    snapshots : dict, LazySnapshots or None
+        ``t`` [k], ``x``, ``y``, ``vx``, ``vy`` [k, N] float64, or ``None``
+        (a :class:`LazySnapshots` with ``read_run(..., load_snapshots=False)``).
+        The per-disc ``species`` and ``diameter`` of the file's snapshots are
+        ``final["species"]`` and ``final["diameter"]``.
     final : dict
         ``x``, ``y``, ``vx``, ``vy``, ``diameter``, ``mass`` [N] float64,
         ``species`` [N] int32 and ``t`` (0-d float64, time of that state).
@@ -203,7 +206,7 @@ class RunData:
     complete: bool
     species_names: list[str]
     timeseries: dict[str, Any]
-    snapshots: dict[str, np.ndarray] | None
+    snapshots: Mapping[str, np.ndarray] | None
     final: dict[str, np.ndarray]
     checkpoint: dict[str, np.ndarray] | None = None
     checkpoint_meta: dict | None = None
@@ -765,7 +768,7 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
     if "events" in timeseries:
         timeseries["event_kinds"] = json.loads(_decode(f["timeseries/events"].attrs["kinds"]))
 
-    snapshots = None
+    snapshots: Mapping[str, np.ndarray] | None = None
     if "snapshots" in f:
         if load_snapshots:
             snapshots = _read_group(f["snapshots"], skip=_snapshot_skip(f["snapshots"]),
@@ -847,7 +850,7 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
     )
 
 
-class LazySnapshots(Mapping):
+class LazySnapshots(Mapping[str, np.ndarray]):
     """The snapshots of a run file, read field by field when asked (``x``,
     ``y``, ``vx``, ``vy`` [frames, N], ``t`` [frames]): a run's snapshots can be
     larger than memory.  Each access opens the file and reads one array."""
@@ -867,7 +870,7 @@ class LazySnapshots(Mapping):
         with _open(self.path) as f:
             return f["snapshots"][key][: self.frames]
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[str]:
         return iter(self._keys)
 
     def __len__(self) -> int:

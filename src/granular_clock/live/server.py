@@ -21,6 +21,7 @@ viewer that closes mid-stream only ends its own stream.
 from __future__ import annotations
 
 import base64
+import functools
 import json
 import math
 import threading
@@ -130,7 +131,14 @@ class LiveServer(ThreadingHTTPServer):
     @property
     def url(self) -> str:
         host, port = self.server_address[:2]
+        if isinstance(host, bytes):  # typeshed allows bytes; an AF_INET server has str
+            host = host.decode()
         return f"http://{host}:{port}/"
+
+
+def _moved(hub: Hub, seen: int) -> bool:
+    """Whether the hub has a frame after ``seen``, or closed."""
+    return bool(hub.closed or hub.seq != seen)
 
 
 def page() -> bytes:
@@ -207,7 +215,7 @@ class _Handler(BaseHTTPRequestHandler):
         try:
             while True:
                 with hub.cond:
-                    hub.cond.wait_for(lambda s=seen: hub.closed or hub.seq != s, timeout=1.0)
+                    hub.cond.wait_for(functools.partial(_moved, hub, seen), timeout=1.0)
                     if hub.closed:
                         return
                     frame, new = hub.frame, hub.seq

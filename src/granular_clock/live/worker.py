@@ -127,8 +127,17 @@ class LiveOperation(Operation):
     def apply(self, run: Any, command: dict[str, Any]) -> tuple[bool, str]:
         from granular_clock.md import layout
 
-        cmd, value = command.get("cmd"), command.get("value")
+        cmd, raw = command.get("cmd"), command.get("value")
         sim = run.sim
+
+        def number() -> float:
+            """The command's value as a float (a UserInputError if there is none)."""
+            if isinstance(raw, bool) or not isinstance(raw, int | float | str):
+                from granular_clock.errors import UserInputError
+
+                raise UserInputError(f"{cmd} needs a number, got {raw!r}")
+            return float(raw)  # a ValueError for a string that is not a number
+
         if cmd == "pause":
             self.paused = True
             return True, f"paused at t = {sim.time:.6g}"
@@ -137,18 +146,20 @@ class LiveOperation(Operation):
             self.wall0, self.coll0 = time.perf_counter(), sim.collisions
             return True, "running"
         if cmd == "speed":
-            self.trigger.speed = float(value)
+            value = number()
+            self.trigger.speed = value
             self.trigger.fired(sim.time, sim.collisions, time.perf_counter())
-            return True, f"speed {float(value):g} per second"
+            return True, f"speed {value:g} per second"
         if cmd in ("gamma", "alpha"):
-            new = run.config.replace(**{cmd: float(value)})  # validates (UserInputError)
+            value = number()
+            new = run.config.replace(**{cmd: value})  # validates (UserInputError)
             if cmd == "gamma":
                 sim.fp[layout.P_TG] = new.T_G
             else:
                 sim.fp[layout.P_ALPHA] = new.alpha
             run.config = new
-            run.record_change({"set": cmd, "value": float(value), "by": "live view"})
-            return True, f"{cmd} = {float(value):g} from t = {sim.time:.6g}"
+            run.record_change({"set": cmd, "value": value, "by": "live view"})
+            return True, f"{cmd} = {value:g} from t = {sim.time:.6g}"
         if cmd in ("floor_amplitude", "floor_frequency"):
             return False, (f"{cmd} cannot change while the run goes on (the floor contacts "
                            "already predicted would be wrong); set it at the start")
