@@ -89,3 +89,27 @@ def test_sweep_seeds_runs_replicas_and_draws_error_bars(tmp_path, capsys):
     status = main(["sweep", "--values", "0.5", "--seeds", "0", "--out", str(out), "--quiet"])
     assert status == 2
     assert "--seeds must be a positive integer" in capsys.readouterr().err
+
+
+def test_summarize_counts_only_finite_numbers_and_keeps_the_first_rows_columns():
+    """Missing values of every kind (None, a string, a bool, inf, NaN, an absent
+    key) are left out of the mean, the standard error and the count; a value
+    whose first row lacks a column has no such column."""
+    rows = [
+        {"gamma": 0.5, "seed": 0, "regime": "periodic", "period": 10.0, "extra": 1.0},
+        {"gamma": 0.5, "seed": 1, "regime": "periodic", "period": None, "extra": True},
+        {"gamma": 0.5, "seed": 2, "regime": "homogeneous", "period": 14.0, "extra": "x"},
+        {"gamma": 0.5, "seed": 3, "regime": "periodic", "period": math.inf},
+        {"gamma": 0.7, "seed": 0, "regime": "homogeneous", "period": math.nan},
+        {"gamma": 0.7, "seed": 1, "regime": "homogeneous", "period": 3.0, "extra": 5.0},
+    ]
+    first, second = summarize(rows, "gamma")
+    assert first["gamma"] == 0.5 and first["replicas"] == 4
+    assert first["regime"] == "periodic" and first["regime_agreement"] == 0.75
+    assert first["period_n"] == 2 and first["period"] == 12.0
+    assert first["period_se"] == pytest.approx(np.std([10.0, 14.0], ddof=1) / math.sqrt(2))
+    assert first["extra_n"] == 1 and first["extra"] == 1.0 and first["extra_se"] is None
+    assert second["period_n"] == 1 and second["period"] == 3.0 and second["period_se"] is None
+    assert "extra" not in second  # its first row has no such column
+    assert list(first)[:4] == ["gamma", "replicas", "regime", "regime_agreement"]
+    assert summarize([], "gamma") == []

@@ -39,6 +39,14 @@ def _format(value: Any, digits: int = 4) -> str:
     return str(value)
 
 
+def _label_table(table: dict[str, list[str]], columns: list[str]) -> str:
+    """Rows of formatted cells under the column names, labels on the left (pandas)."""
+    import pandas as pd
+
+    frame = pd.DataFrame.from_dict(table, orient="index", columns=columns)
+    return str(frame.to_string(justify="right"))
+
+
 def format_summary(result: dict[str, Any]) -> str:
     """Human-readable text of an :func:`analyze_signal` result."""
     names = result["species_names"]
@@ -57,25 +65,13 @@ def format_summary(result: dict[str, Any]) -> str:
         ("spectral period", "period"),
         ("frequency", "frequency"),
     ]
-    width = max(len(label) for label, _ in rows) + 2
-    lines.append(" " * width + "".join(f"{name:>18}" for name in names))
-    for label, key in rows:
-        lines.append(
-            f"{label:<{width}}" + "".join(f"{_format(result[key][n]):>18}" for n in names)
-        )
     spread = result["period_spread"]
-    lines.append(
-        f"{'cycle period':<{width}}"
-        + "".join(
-            f"{_format(spread[n]['mean_cycle_period']) + ' +- ' + _format(spread[n]['std'], 3):>18}"
-            for n in names
-        )
-    )
-    lines.append(
-        f"{'cycles (CV)':<{width}}"
-        + "".join(f"{str(spread[n]['cycles']) + ' (' + _format(spread[n]['cv'], 2) + ')':>18}"
-                  for n in names)
-    )
+    table = {label: [_format(result[key][n]) for n in names] for label, key in rows}
+    table["cycle period"] = [_format(spread[n]["mean_cycle_period"]) + " +- "
+                             + _format(spread[n]["std"], 3) for n in names]
+    table["cycles (CV)"] = [f"{spread[n]['cycles']} ({_format(spread[n]['cv'], 2)})"
+                            for n in names]
+    lines.append(_label_table(table, names))
     for name, lag in result["phase_lag"].items():
         if lag is None:
             lines.append(f"phase lag of {name}: - (no spectral peak)")

@@ -47,6 +47,7 @@ def autocovariance(x: ArrayLike, max_lag: int | None = None) -> NDArray[np.float
     n = x.shape[0]
     lag = _max_lag(n, max_lag)
     y = x - x.mean()
+    # kept: only lags 0..max_lag are needed; scipy.signal.correlate computes all 2n-1
     size = _fft_length(n)
     spectrum = np.fft.rfft(y, size)
     cov = np.fft.irfft(spectrum * np.conj(spectrum), size)[: lag + 1] / n

@@ -44,24 +44,32 @@ def summarize(rows: Sequence[Mapping[str, Any]], parameter: str) -> list[dict[st
     """One row per parameter value (in order of first appearance): ``<parameter>``,
     ``replicas``, ``regime`` (majority), ``regime_agreement`` (its share), and for
     every numeric column ``c``: ``c`` (mean), ``c_se`` (standard error) and
-    ``c_n`` (replicas with a finite value)."""
-    groups: dict[Any, list[Mapping[str, Any]]] = {}
-    for row in rows:
-        groups.setdefault(row[parameter], []).append(row)
+    ``c_n`` (replicas with a finite value).  The numeric columns are those of the
+    value's first row; ``None``, strings, bools and non-finite numbers count as
+    missing."""
+    import pandas as pd
+
+    if not rows:
+        return []
+    frame = pd.DataFrame([dict(row) for row in rows])
+    columns = [c for c in frame.columns if c not in LABELS and c != parameter]
+    numbers = frame[columns].map(_number).astype(np.float64)  # missing -> NaN
+    groups = numbers.groupby(frame[parameter], sort=False)
+    # pandas' sem is s / sqrt(n) with ddof = 1 over the non-missing values
+    mean, se, count = groups.mean(), groups.sem(ddof=1), groups.count()
     out = []
-    for value, members in groups.items():
-        regimes = Counter(str(r.get("regime")) for r in members)
-        regime, count = regimes.most_common(1)[0]
-        summary: dict[str, Any] = {parameter: value, "replicas": len(members),
-                                   "regime": regime,
-                                   "regime_agreement": count / len(members)}
-        columns = [c for c in members[0] if c not in LABELS and c != parameter]
-        for column in columns:
-            numbers = [v for v in (_number(r.get(column)) for r in members) if v is not None]
-            n = len(numbers)
-            summary[column] = float(np.mean(numbers)) if n else None
-            summary[f"{column}_se"] = (float(np.std(numbers, ddof=1) / math.sqrt(n))
-                                       if n >= 2 else None)
+    for value, members in frame.groupby(parameter, sort=False):
+        # the majority regime, ties to the first seen (Counter keeps that order)
+        regimes = Counter(str(rows[i].get("regime")) for i in members.index)
+        regime, votes = regimes.most_common(1)[0]
+        summary: dict[str, Any] = {parameter: rows[members.index[0]][parameter],
+                                   "replicas": len(members), "regime": regime,
+                                   "regime_agreement": votes / len(members)}
+        first = rows[members.index[0]]
+        for column in (c for c in first if c not in LABELS and c != parameter):
+            n = int(count.at[value, column])
+            summary[column] = float(mean.at[value, column]) if n else None
+            summary[f"{column}_se"] = float(se.at[value, column]) if n >= 2 else None
             summary[f"{column}_n"] = n
         out.append(summary)
     return out

@@ -79,6 +79,7 @@ def lag_window(max_lag: int) -> NDArray[np.float64]:
 
 def _parabolic(values: NDArray[np.float64], i: int) -> tuple[float, float]:
     """Offset in bins and height of the vertex of the parabola through i-1, i, i+1."""
+    # kept: scipy.signal locates peaks on the grid only, with no sub-bin vertex
     y0, y1, y2 = values[i - 1], values[i], values[i + 1]
     curvature = y0 - 2.0 * y1 + y2
     if curvature >= 0:  # flat top: keep the grid point
@@ -167,6 +168,8 @@ class Spectrum:
                     f"max_lag = {self._max_lag_time:g} is {lag} samples; it must lie in "
                     f"[2, {n - 1}] samples of dt = {dt:g}"
                 )
+        # kept: the Blackman-Tukey estimate (the windowed autocovariance's transform)
+        # has no scipy.signal counterpart (welch and periodogram average segments)
         cov = autocovariance(x, lag)
         variance = float(cov[0])
         weighted = cov * lag_window(lag)

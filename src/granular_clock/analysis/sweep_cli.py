@@ -120,11 +120,17 @@ def format_table(result) -> str:
         if c != result.parameter and any(c == s or (s.endswith("_") and c.startswith(s))
                                          for s in _SHOWN)
     ]
-    cells = [[_format(row.get(c)) for c in columns] for row in result.rows]
-    widths = [max(len(c), *(len(r[i]) for r in cells)) for i, c in enumerate(columns)]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(columns, widths, strict=True))]
-    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
-    return "\n".join(lines)
+    return _text_table([[_format(row.get(c)) for c in columns] for row in result.rows],
+                       columns)
+
+
+def _text_table(cells: list[list[str]], columns: list[str]) -> str:
+    """Cells (already formatted) under their column names, right-aligned (pandas)."""
+    import pandas as pd
+
+    if not cells:  # pandas would print "Empty DataFrame"
+        return "  ".join(columns)
+    return str(pd.DataFrame(cells, columns=columns).to_string(index=False))
 
 
 def format_summary(result) -> str:
@@ -143,10 +149,7 @@ def format_summary(result) -> str:
             cell.append("-" if mean is None else _format(mean) + (
                 "" if se is None else " +- " + _format(se)))
         cells.append(cell)
-    widths = [max(len(h), *(len(r[i]) for r in cells)) for i, h in enumerate(head)]
-    lines = ["means over replicas +- standard errors:",
-             "  ".join(h.rjust(w) for h, w in zip(head, widths, strict=True))]
-    lines += ["  ".join(v.rjust(w) for v, w in zip(r, widths, strict=True)) for r in cells]
+    lines = ["means over replicas +- standard errors:", _text_table(cells, head)]
     for name, onset in result.onset().items():
         if onset["estimate"] is None:
             lines.append(f"onset of the oscillation ({name}): not estimated: {onset['reason']}")
