@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gzip
 import shutil
+import warnings
 from pathlib import Path
 
 import h5py
@@ -158,6 +159,8 @@ def test_stamping_an_old_file_brings_it_to_the_new_layout_unchanged(old, name, t
         with xr.open_dataset(path, group=group, engine="netcdf4") as ds:
             assert "t" in ds.indexes and ds.cf.axes == {"T": ["t"]}
             assert not {"sample", "frame"} & set(ds.dims)
-    # (phony_dims: the old /changes has no named dimension)
-    with xr.open_dataset(path, group="snapshots", engine="h5netcdf", phony_dims="access") as snaps:
+    with warnings.catch_warnings():  # (no phony dimension left: /changes got one)
+        warnings.simplefilter("error")
+        snaps = xr.open_dataset(path, group="snapshots", engine="h5netcdf")
+    with snaps:
         np.testing.assert_array_equal(snaps["x"]["diameter"].values, before["final/diameter"])

@@ -106,15 +106,6 @@ SNAPSHOT_COMPRESSION = {"compression": "gzip", "compression_opts": 1, "shuffle":
 _PURE = b"This is a netCDF dimension but not a netCDF variable."
 
 
-def _unlimited_dimension(group: h5py.Group, name: str) -> h5py.Dataset:
-    """A netCDF-4 unlimited dimension without a coordinate variable: readers take
-    its length from the variables attached to it."""
-    dataset = group.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(1024,),
-                                   dtype="f4")
-    dataset.make_scale(_PURE + b"         0")
-    return dataset
-
-
 def _fixed_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
     dataset = group.create_dataset(name, shape=(size,), dtype="f4")
     dataset.make_scale(_PURE + f"{size:10d}".encode())
@@ -410,8 +401,6 @@ class RunAppender:
 
         changes = f.create_dataset("changes", shape=(0,), maxshape=(None,), chunks=(64,),
                                    dtype=f"S{CHANGE_BYTES}", fletcher32=True)
-        # a named dimension: netCDF readers need none of their own ("phony") for it
-        changes.dims[0].attach_scale(_unlimited_dimension(f, "change"))
         changes.attrs["description"] = (
             "changes made to a running simulation (user actions, the live view): one "
             "JSON record per row, also listed in the history by read_run")

@@ -27,6 +27,7 @@ cf_xarray, pint-xarray, netCDF-C through netCDF4):
   ``ds.cf.sel(T=...)``).  Files of the layout before the conventions had the
   value-less dimensions ``sample`` and ``frame`` instead; with
   ``index_time=True`` (the default) stamping such a file replaces them by ``t``.
+- ``/changes`` (append-only files) on a named dimension ``change``.
 - species as CF flags: ``/final/species`` gets ``flag_values`` (``0 .. S-1``)
   and ``flag_meanings`` (the species names, whitespace replaced by ``_``), and
   ``/snapshots`` gets ``species`` and ``diameter`` along ``disc`` (copied from
@@ -187,10 +188,22 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = True) -> None:
         species.attrs.pop("units", None)  # CF: flags carry no units
         if "snapshots" in f:
             _per_disc_tables(f)
+    _changes_dimension(f)
     if index_time:
         for group_name, dimension in (("timeseries", "sample"), ("snapshots", "frame")):
             if group_name in f and "t" in f[group_name]:
                 _time_as_dimension(f[group_name], dimension)
+
+
+def _changes_dimension(f: h5py.File) -> None:
+    """``/changes`` on a named unlimited dimension ``change`` (without values), so
+    that netCDF readers need no dimension of their own ("phony") for it."""
+    if "changes" not in f or "change" in f or len(f["changes"].dims[0]):
+        return
+    dimension = f.create_dataset("change", shape=(0,), maxshape=(None,), chunks=(1024,),
+                                 dtype="f4")
+    dimension.make_scale(_PURE_DIMENSION + b"         0")
+    f["changes"].dims[0].attach_scale(dimension)
 
 
 def _no_boolean_root_attributes(f: h5py.File) -> None:
