@@ -119,6 +119,16 @@ CROSSING_LAYOUT = {
 _PURE = b"This is a netCDF dimension but not a netCDF variable."
 
 
+def _unlimited_dimension(group: h5py.Group, name: str) -> h5py.Dataset:
+    """A netCDF-4 unlimited dimension without a coordinate variable (the crossings'
+    times are not monotonic: recorded in the order found): readers take its length
+    from the variables attached to it."""
+    dataset = group.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(1024,),
+                                   dtype="f4")
+    dataset.make_scale(_PURE + b"         0")
+    return dataset
+
+
 def _fixed_dimension(group: h5py.Group, name: str, size: int) -> h5py.Dataset:
     dataset = group.create_dataset(name, shape=(size,), dtype="f4")
     dataset.make_scale(_PURE + f"{size:10d}".encode())
