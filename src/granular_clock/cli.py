@@ -29,6 +29,7 @@ COMMAND_MODULES = (
     "granular_clock.plots.commands",
     "granular_clock.io.commands",
     "granular_clock.analysis.sweep_cli",
+    "granular_clock.analysis.flux_cli",
     "granular_clock.live.commands",
 )
 

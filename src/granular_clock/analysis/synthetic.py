@@ -178,3 +178,103 @@ def telegraph_signal(
     offset = np.asarray(levels, dtype=np.float64) - 0.5
     true = 0.5 + state[:, None] * offset[None, :]
     return binomial_fractions(true, counts, rng)
+
+
+def model_crossings(
+    A: float, R: float, k0: float, lam: float | None = None, *,
+    counts: tuple[int, int] = (100, 20), t_end: float = 10_000.0,
+    sample_interval: float = 1.0, sigma_noise: float = 0.0, seed: int = 0,
+    start: tuple[int, int] | None = None,
+) -> dict[str, object]:
+    """Crossings and samples of two compartments whose discs escape at the model's
+    rates: a small disc leaves its compartment at ``k0 F(n, m) (1 - s)``, a big
+    one at ``k0 F(n, m) (1 + s)`` (``n, m`` the compartment's fractions of each
+    species), ``s`` relaxing as ``ds/dt = lam k0 (n m - s)`` (``lam`` in model
+    time; ``None``: ``s = 0``).  Exact: events by thinning a Poisson process of
+    rate ``2 k0 N``, ``s`` by its exact relaxation between events.
+
+    Returns a dict with ``t`` [k], ``occupancy`` and ``compartment_height``
+    [k, 2, 2] (heights with ``(h_big - h_small) / (h_big + h_small) = s`` plus a
+    Gaussian error of ``sigma_noise``: see :mod:`granular_clock.analysis.fluxes`),
+    ``crossings`` (``t, disc, species, from, to``; ``disc`` is -1) and ``totals``.
+    """
+    import math
+
+    rng = np.random.default_rng(seed)
+    n_small, n_big = int(counts[0]), int(counts[1])
+    left_s, left_b = start if start is not None else (int(0.8 * n_small), int(0.3 * n_big))
+    lam_sim = 0.0 if lam is None else float(lam) * k0
+    bound = 2.0 * k0 * (n_small + n_big)
+    # the random numbers in blocks (a Python loop over floats: ~1 us an event)
+    gaps = iter(rng.exponential(1.0 / bound, 1 << 22))
+    draws = iter(rng.uniform(0.0, bound, 1 << 22))
+    samples = np.arange(0.0, t_end + 1e-9, sample_interval)
+    n_samples = samples.size
+    occ = np.empty((n_samples, 2, 2))
+    sig = np.empty((n_samples, 2))
+    rows: list[tuple[float, int, int]] = []
+    exp = math.exp
+
+    def state() -> tuple[float, float, float, float]:
+        n, m = left_s / n_small, left_b / n_big
+        return n, m, 1.0 - n, 1.0 - m
+
+    n, m, n_r, m_r = state()
+    s_l, s_r = (n * m, n_r * m_r) if lam is not None else (0.0, 0.0)
+    t = 0.0
+    k = 0
+    while True:
+        try:
+            t_next = t + next(gaps)
+            u = next(draws)
+        except StopIteration:
+            gaps = iter(rng.exponential(1.0 / bound, 1 << 22))
+            draws = iter(rng.uniform(0.0, bound, 1 << 22))
+            continue
+        while k < n_samples and samples[k] <= t_next:
+            if lam_sim > 0.0:
+                decay = exp(-lam_sim * (samples[k] - t))
+                s_l = n * m + (s_l - n * m) * decay
+                s_r = n_r * m_r + (s_r - n_r * m_r) * decay
+            t = float(samples[k])
+            occ[k] = ((n, n_r), (m, m_r))
+            sig[k] = (s_l, s_r)
+            k += 1
+        if t_next > t_end:
+            break
+        if lam_sim > 0.0:
+            decay = exp(-lam_sim * (t_next - t))
+            s_l = n * m + (s_l - n * m) * decay
+            s_r = n_r * m_r + (s_r - n_r * m_r) * decay
+        t = t_next
+        f_l = k0 * exp(-(n * n + R * m * m) / A)
+        f_r = k0 * exp(-(n_r * n_r + R * m_r * m_r) / A)
+        rates = (f_l * max(1.0 - s_l, 0.0) * left_s,
+                 f_r * max(1.0 - s_r, 0.0) * (n_small - left_s),
+                 f_l * max(1.0 + s_l, 0.0) * left_b,
+                 f_r * max(1.0 + s_r, 0.0) * (n_big - left_b))
+        if u >= rates[0] + rates[1] + rates[2] + rates[3]:
+            continue
+        which = 0
+        while u >= rates[which]:
+            u -= rates[which]
+            which += 1
+        species, comp = divmod(which, 2)
+        if species == 0:
+            left_s += -1 if comp == 0 else 1
+        else:
+            left_b += -1 if comp == 0 else 1
+        rows.append((t, species, comp))
+        n, m, n_r, m_r = state()
+    occupancy = occ[:k]
+    segregation = np.clip(sig[:k] + sigma_noise * rng.standard_normal((k, 2)), -0.99, 0.99)
+    height = np.empty((k, 2, 2))
+    height[:, 0, :] = 1.0
+    height[:, 1, :] = (1.0 + segregation) / (1.0 - segregation)
+    record = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    comp_from = record[:, 2].astype(np.int64)
+    crossings = {"t": record[:, 0], "disc": np.full(len(rows), -1, dtype=np.int64),
+                 "species": record[:, 1].astype(np.int64), "from": comp_from,
+                 "to": 1 - comp_from}
+    return {"t": samples[:k], "occupancy": occupancy, "compartment_height": height,
+            "crossings": crossings, "totals": np.array([n_small, n_big], dtype=np.int64)}

@@ -1,0 +1,170 @@
+"""Escape rates from crossing records, and the model fitted to them.
+
+- the binned estimator recovers the rate that generated synthetic crossings (two
+  compartments whose discs escape at ``k0 F(n, m)``) within its own error bars:
+  every bin's z-score, and the chi-square of all bins against its distribution;
+- the fit recovers ``A``, ``R``, ``k0``, ``beta`` and ``lam`` from crossings and
+  samples that the model itself generated (finite-N noise, plus a measurement
+  error on the segregation index), within its bootstrap error bars;
+- on a real run: the command prints the fit and the table, draws the surfaces,
+  and refuses files without a record and empty ranges with one line, exit 2.
+
+Shown to fail: with the exposure counted per compartment instead of per disc
+(``w = data.dt`` in ``escape_rates``) the rates are off by the number of discs
+and the binned test fails; with the escape's state taken after the crossing
+(``escape_interval = crossing_points`` in ``timeline``) the fitted ``k0`` moves
+by 5 of its error bars and the fit test fails (both checked by hand).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from granular_clock.analysis.fluxes import (
+    escape_rates,
+    fit_model,
+    join,
+    segregation_index,
+    timeline,
+)
+from granular_clock.analysis.synthetic import model_crossings
+from granular_clock.cli import main
+
+TRUE = {"A": 1.6, "R": 3.0, "k0": 0.05, "lam": 0.1}
+
+
+def _data(d, **kw):
+    return timeline(d["t"], d["occupancy"], d["compartment_height"], d["crossings"],
+                    d["totals"], **kw)
+
+
+def test_segregation_index_is_odd_bounded_and_zero_for_equal_heights():
+    h = np.array([[[2.0, 3.0], [2.0, 9.0]]])  # [1, S, K]: small 2, 3; big 2, 9
+    sigma = segregation_index(h)
+    np.testing.assert_allclose(sigma, [[0.0, 0.5]])
+    np.testing.assert_allclose(segregation_index(h[:, ::-1, :]), -sigma)
+
+
+def test_binned_rates_recover_the_generating_rate_within_their_error_bars():
+    d = model_crossings(TRUE["A"], TRUE["R"], TRUE["k0"], None, counts=(100, 20),
+                        t_end=15_000.0, sample_interval=5.0, seed=3)
+    data = _data(d)
+    table = escape_rates(data, bins=6)
+    assert data.escapes > 10_000
+    # the true rate averaged over the states visited in each bin, weighted by
+    # exposure: what the estimator estimates
+    fractions = data.counts / data.totals[None, :, None]
+    true_rate = TRUE["k0"] * np.exp(-(fractions[:, 0] ** 2 + TRUE["R"] * fractions[:, 1] ** 2)
+                                    / TRUE["A"])  # [I, K]
+    z = []
+    for s in range(2):
+        weights = data.counts[:, s, :] * data.dt[:, None]
+        bn = np.clip(np.searchsorted(table.n_edges, fractions[:, 0], side="right") - 1, 0, 5)
+        bm = np.clip(np.searchsorted(table.m_edges, fractions[:, 1], side="right") - 1, 0, 5)
+        num = np.zeros((6, 6))
+        den = np.zeros((6, 6))
+        np.add.at(num, (bn, bm), weights * true_rate)
+        np.add.at(den, (bn, bm), weights)
+        expected = np.where(den > 0, num / np.where(den > 0, den, 1), np.nan)
+        good = table.escapes[s, :, :, 0] >= 25
+        z.extend(((table.rate[s, :, :, 0] - expected) / table.error[s, :, :, 0])[good])
+    z = np.array(z)
+    assert z.size >= 15
+    # Poisson counts of >= 25: z is close to standard normal; 4 sigma has a
+    # probability 6e-5 a bin, and chi2 of `dof` bins lies within 4 sqrt(2 dof) of dof
+    assert np.max(np.abs(z)) < 4.0, z
+    dof = z.size
+    assert abs(float(np.sum(z ** 2)) - dof) < 4.0 * math.sqrt(2 * dof), (np.sum(z ** 2), dof)
+
+
+def test_the_fit_recovers_the_parameters_the_model_generated_the_data_with():
+    d = model_crossings(TRUE["A"], TRUE["R"], TRUE["k0"], TRUE["lam"], counts=(100, 20),
+                        t_end=12_000.0, sample_interval=2.0, sigma_noise=0.02, seed=5)
+    data = _data(d, blocks=12)
+    fit = fit_model(data, bootstrap=24, seed=1)
+    truth = {**TRUE, "beta": 1.0}
+    for key in ("A", "R", "k0", "beta", "lam"):
+        value, error = getattr(fit, key), fit.errors[key]
+        assert math.isfinite(error) and error > 0, key
+        # 4 bootstrap standard errors (24 resamples: the error itself is known to ~15 %)
+        assert abs(value - truth[key]) < 4.0 * error, (key, value, error)
+        # and the measurement means something: relative errors of a few per cent
+        assert error < 0.1 * abs(truth[key]), (key, error)
+
+
+def test_the_fit_without_segregation_differs_from_the_truth_when_there_is_one():
+    """The segregation term matters: fitting F alone to data with s > 0 gives a
+    worse likelihood ratio and a biased R (a check that the term is not inert)."""
+    d = model_crossings(TRUE["A"], TRUE["R"], TRUE["k0"], TRUE["lam"], counts=(100, 20),
+                        t_end=8_000.0, sample_interval=2.0, seed=6)
+    data = _data(d, blocks=8)
+    with_s = fit_model(data, bootstrap=10, seed=1)
+    without = fit_model(data, segregation=False, bootstrap=10, seed=1)
+    assert abs(without.R - TRUE["R"]) > 4.0 * without.errors["R"]
+    assert abs(with_s.R - TRUE["R"]) < 4.0 * with_s.errors["R"]
+
+
+def test_runs_pool_into_one_measurement():
+    a = _data(model_crossings(1.6, 3.0, 0.05, None, t_end=3000.0, seed=1), run=0)
+    b = _data(model_crossings(1.6, 3.0, 0.05, None, t_end=3000.0, seed=2), run=1)
+    both = join([a, b])
+    assert both.escapes == a.escapes + b.escapes
+    assert both.duration == pytest.approx(a.duration + b.duration)
+    rates = escape_rates(both, bins=4)
+    assert int(rates.escapes.sum()) == both.escapes
+
+
+@pytest.fixture(scope="module")
+def run_file(tmp_path_factory):
+    from granular_clock.config import SimulationConfig, Species
+    from granular_clock.md.run import simulate
+
+    path = tmp_path_factory.mktemp("fluxes") / "run.h5"
+    config = SimulationConfig(
+        species=(Species("small", 150, 1.0), Species("big", 20, 4.0)), W=60.0, H=50.0,
+        gamma=0.5, initial="random", duration=150.0, sample_interval=0.5, seed=7)
+    simulate(config, out=path, handle_signals=False)
+    return path
+
+
+def test_fluxes_of_a_real_run(run_file, tmp_path, capsys):
+    plot = tmp_path / "rates.png"
+    assert main(["fluxes", str(run_file), "--bootstrap", "5", "--bins", "4", "--json",
+                 "--plot", str(plot)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["escapes"] > 50
+    assert out["fit"]["A"] > 0 and out["fit"]["k0"] > 0
+    assert sum(map(sum, np.asarray(out["rates"]["escapes"]).reshape(-1, 1))) == out["escapes"]
+    assert plot.stat().st_size > 10_000
+    assert main(["fluxes", str(run_file), "--bootstrap", "0", "--no-segregation"]) == 0
+    text = capsys.readouterr().out
+    assert "A " in text and "escape rate per disc" in text
+
+
+@pytest.mark.parametrize("flags, message", [
+    (["--t-min", "1e9"], "is not before the end"),
+    (["--bins", "0"], "--bins must be >= 1"),
+    (["--bootstrap", "-1"], "--bootstrap must be >= 0"),
+])
+def test_bad_input_gets_one_line_and_status_2(run_file, capsys, flags, message):
+    assert main(["fluxes", str(run_file), *flags]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and message in err[0]
+
+
+def test_a_file_without_a_crossing_record_is_refused(tmp_path, capsys):
+    import gzip
+    import shutil
+    from pathlib import Path
+
+    old = Path(__file__).parents[1] / "io" / "data" / "old_format2.h5.gz"
+    path = tmp_path / "old.h5"
+    with gzip.open(old, "rb") as src, open(path, "wb") as dst:
+        shutil.copyfileobj(src, dst)
+    assert main(["fluxes", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "no crossing record" in err[0]
