@@ -90,52 +90,34 @@ def measure(n_discs: int, collisions: int, box: str = "default",
 
 
 def overhead(collisions: int) -> dict:
-    """Share of a default run spent outside the event loop: sampling, checkpoints and
-    progress.
-
-    An A/B timing of runs with and without them is too noisy on a shared VM
-    (+-15 % between identical runs), so each cost is timed on its own and charged
-    at the rate a default run incurs it: one sample per ``sample_interval`` of
-    simulated time, one checkpoint per ``checkpoint_interval`` wall seconds, one
-    progress call per chunk of the compiled loop.
-    """
+    """What the run adds to the compiled loop on the default system: a run of
+    ``collisions`` collisions through :func:`simulate` with a run file (sampling,
+    checkpoints every ``checkpoint_interval`` wall seconds, the crossing record)
+    and a progress callback, timed from inside: the share of the run's wall time
+    spent outside the engine calls (``RunResult.engine_seconds``).  One process,
+    no A/B timing of two runs (too noisy on a shared VM)."""
     import tempfile
     from pathlib import Path
 
-    from granular_clock.io import write_run
-    from granular_clock.md.run import CHUNK_COLLISIONS, _Recorder
-    from granular_clock.md.simulation import Simulation
+    config = system(600, collisions).replace(checkpoint_interval=1.0)
+    simulate(config.replace(collisions=1000), handle_signals=False)  # compile / load
+    calls = [0]
 
-    config = system(600, collisions)
-    sim = Simulation(config)
-    sim.advance(1.0)
-    start = time.perf_counter()
-    sim.advance(1e12, max_collisions=collisions)
-    loop = time.perf_counter() - start
-    time_units_per_second = sim.time / loop
-    collisions_per_second = sim.collisions / loop
-    recorder = _Recorder(len(config.species))
-    start = time.perf_counter()
-    for _ in range(2000):
-        recorder.sample(sim)
-    per_sample = (time.perf_counter() - start) / 2000
+    def progress(t: float, n: int) -> None:
+        calls[0] += 1
+
     with tempfile.TemporaryDirectory() as folder:
-        start = time.perf_counter()
-        write_run(Path(folder) / "bench.h5", config=config, timeseries=recorder.timeseries(),
-                  final={**sim.final_arrays(), "t": sim.time}, checkpoint=sim.state_dict(),
-                  checkpoint_meta={"next_sample": 0, "next_snapshot": 0})
-        per_checkpoint = time.perf_counter() - start
-    sampling = per_sample * time_units_per_second / config.sample_interval
-    checkpoints = per_checkpoint / config.checkpoint_interval
-    progress = _seconds_per_progress_call(config) * collisions_per_second / CHUNK_COLLISIONS
+        result = simulate(config, out=Path(folder) / "bench.h5", progress=progress,
+                          handle_signals=False)
+    outside = result.wall_seconds - result.engine_seconds
     return {
-        "seconds_per_sample": per_sample,
-        "seconds_per_checkpoint_2000_samples": per_checkpoint,
-        "sampling_percent": 100 * sampling,
-        "checkpoint_percent": 100 * checkpoints,
-        "progress_percent": 100 * progress,
-        "seconds_per_progress_call": _seconds_per_progress_call(config),
-        "total_percent": 100 * (sampling + checkpoints + progress),
+        "wall_seconds": result.wall_seconds,
+        "engine_seconds": result.engine_seconds,
+        "outside_percent": 100 * outside / result.wall_seconds,
+        "samples": int(len(result.timeseries["t"])),
+        "progress_calls": calls[0],
+        "crossings": int(len(result.crossings["t"])) if result.crossings is not None else 0,
+        "collisions_per_second": result.collisions_per_second,
     }
 
 
@@ -241,11 +223,11 @@ def main() -> None:
         print(f"           events by kind: {kinds}")
     print(f"second CLI run start-up (tiny run, cached kernels): {startup:.2f} s")
     if costs is not None:
-        print(f"outside the event loop at default settings: sampling "
-              f"{costs['sampling_percent']:.2f} %, checkpoints {costs['checkpoint_percent']:.2f} %,"
-              f" progress {costs['progress_percent']:.3f} % of the run "
-              f"({1e6 * costs['seconds_per_sample']:.1f} us a sample, "
-              f"{1e3 * costs['seconds_per_checkpoint_2000_samples']:.0f} ms a checkpoint)")
+        print(f"the run around the engine (N = 600, a file, checkpoints every second, "
+              f"progress): {costs['outside_percent']:.2f} % of the run's wall time outside "
+              f"the engine calls ({costs['samples']} samples, {costs['progress_calls']} "
+              f"progress calls, {costs['crossings']} crossings recorded; "
+              f"{costs['collisions_per_second']:,.0f} collisions/s)")
 
 
 if __name__ == "__main__":

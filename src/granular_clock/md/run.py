@@ -96,6 +96,10 @@ class RunResult:
         The run file, if one was written.
     wall_seconds : float
         Wall-clock time of the simulation (this session only).
+    engine_seconds : float
+        Of ``wall_seconds``, the time spent in the compiled loop (the rest: the
+        operations — sampling, snapshots, checkpoints, progress — and the
+        crossing record's drains).
     crossings : dict or None
         Every passage of a disc's centre from one compartment to another up to the
         end (``t, disc, species, from, to`` [k], sorted by time: see
@@ -114,6 +118,7 @@ class RunResult:
     event_counts: dict[str, int] = field(default_factory=dict)
     history: list[dict[str, Any]] = field(default_factory=list)
     crossings: dict[str, np.ndarray] | None = None
+    engine_seconds: float = 0.0
 
     @property
     def collisions(self) -> int:
@@ -662,6 +667,7 @@ class Run:
         collision_triggers = [op.trigger for op in operations
                               if type(op.trigger).next_collisions is not Trigger.next_collisions]
         events = FIRST_CALL_EVENTS
+        engine_seconds = 0.0
         max_samples, max_frames = memory_budget(config)
         stopped_by = ""
         flag = _SignalFlag() if self.handle_signals else None
@@ -693,6 +699,7 @@ class Run:
                 status = sim.step(max(target, sim.time), max_collisions=limit,
                                   max_events=events)
                 now = _time.perf_counter()
+                engine_seconds += now - call_started
                 if status != STOPPED_BY_TIME and status != STOPPED_BY_COLLISIONS:
                     # the whole budget was used: aim the next call at CALL_SECONDS
                     rate = events / max(now - call_started, 1e-6)
@@ -722,7 +729,9 @@ class Run:
             if flag is not None:
                 flag.__exit__()
         wall = _time.perf_counter() - started
-        return self._result(stopped_by, wall, sim.collisions - start_collisions)
+        result = self._result(stopped_by, wall, sim.collisions - start_collisions)
+        result.engine_seconds = engine_seconds
+        return result
 
     def _fire(self, operations: list[Any], t_end: float, wall: float, calls: bool) -> None:
         sim = self.sim
