@@ -93,7 +93,12 @@ def test_the_fit_recovers_the_parameters_the_model_generated_the_data_with():
         # 4 bootstrap standard errors (24 resamples: the error itself is known to ~15 %)
         assert abs(value - truth[key]) < 4.0 * error, (key, value, error)
         # and the measurement means something: relative errors of a few per cent
-        assert error < 0.1 * abs(truth[key]), (key, error)
+        # (lam: its regression also fits an offset and a slope, from 12 blocks)
+        assert error < (0.2 if key == "lam" else 0.1) * abs(truth[key]), (key, error)
+    # the segregation index is the model's s / beta: offset 0, slope 1 / beta
+    rel = fit.relaxation
+    assert abs(rel["offset"]) < 0.02 and abs(rel["slope"] * fit.beta - 1.0) < 0.1, rel
+    assert rel["r2"] > 0.5
 
 
 def test_the_fit_without_segregation_differs_from_the_truth_when_there_is_one():

@@ -125,6 +125,11 @@ def format_fit(fit: Any) -> str:
         error = fit.errors.get(key, math.nan)
         err = f" +- {error:.3g}" if math.isfinite(error) else ""
         lines.append(f"  {key:8s} = {value:.5g}{err}   ({what})")
+    rel = fit.relaxation
+    if rel and math.isfinite(rel.get("slope", math.nan)):
+        lines.append(f"  segregation index against the relaxed n m: sigma = "
+                     f"{rel['offset']:.3g} + {rel['slope']:.3g} s (r2 = {rel['r2']:.2f}; the "
+                     f"model: 0 + {1 / fit.beta if fit.beta else math.inf:.3g} s)")
     lines += [f"  note: {n}" for n in fit.notes]
     return "\n".join(lines)
 

@@ -523,37 +523,44 @@ def relax(nm: NDArray[np.float64], t: NDArray[np.float64], lam: float,
     return out
 
 
-def fit_relaxation(data: EscapeData, beta: float,
-                   lam_range: tuple[float, float] = (1e-5, 10.0),
+def fit_relaxation(data: EscapeData, lam_range: tuple[float, float] = (1e-5, 10.0),
                    block: int | None = None) -> dict[str, Any]:
-    """``lam`` (per simulation time unit) of ``ds/dt = lam (n m - s)`` fitted to
-    ``s = beta sigma``: least squares over the samples of each run (or of one time
-    ``block``), every compartment, a scalar search in ``log lam``.  Also the best
-    scale ``c`` of ``sigma = c s`` at that ``lam`` (``1/beta`` if the segregation
-    index and the rates agree on how strong the segregation is)."""
+    """``lam`` (per simulation time unit) of ``ds/dt = lam (n m - s)``: how the
+    segregation index follows ``n m``.
+
+    For each ``lam``, ``s(t)`` is the measured ``n m`` filtered by the relaxation
+    (from ``s = n m`` at the first sample) and ``sigma`` is regressed on it,
+    ``sigma = a + c s`` (least squares over the samples of each run, or of one
+    time ``block``, every compartment); ``lam`` minimises the residual.  The model
+    says ``a = 0`` and ``c = 1 / beta``: both are returned (``offset``,
+    ``slope``) with ``r2``, the share of the variance of ``sigma`` explained.
+    """
     from scipy.optimize import minimize_scalar
 
-    if beta == 0.0:
-        return {"lam": math.nan, "scale": math.nan, "residual": math.nan, "at_bound": False}
+    nan = {"lam": math.nan, "offset": math.nan, "slope": math.nan, "r2": math.nan,
+           "at_bound": False}
     keys = data.sample_run if block is None else data.sample_block
     pieces = [np.flatnonzero(keys == r) for r in np.unique(keys)
               if block is None or r == block]
     pieces = [p for p in pieces if p.size >= 3]
     if not pieces:
-        return {"lam": math.nan, "scale": math.nan, "residual": math.nan, "at_bound": False}
+        return nan
+    target = np.concatenate([data.sample_sigma[p].ravel() for p in pieces])
+    spread = float(np.var(target))
+    if spread == 0.0:
+        return nan
 
-    def filtered(lam: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        model, target = [], []
-        for sel in pieces:
-            sig = data.sample_sigma[sel]
-            model.append(relax(data.sample_nm[sel], data.sample_t[sel], lam,
-                               beta * sig[0]).ravel())
-            target.append(beta * sig.ravel())
-        return np.concatenate(model), np.concatenate(target)
+    def regress(lam: float) -> tuple[float, float, float]:
+        model = np.concatenate([
+            relax(data.sample_nm[p], data.sample_t[p], lam, data.sample_nm[p][0]).ravel()
+            for p in pieces])
+        design = np.column_stack([np.ones_like(model), model])
+        coef, *_ = np.linalg.lstsq(design, target, rcond=None)
+        residual = float(np.mean((design @ coef - target) ** 2))
+        return residual, float(coef[0]), float(coef[1])
 
     def cost(log_lam: float) -> float:
-        model, target = filtered(math.exp(log_lam))
-        return float(np.mean((model - target) ** 2))
+        return regress(math.exp(log_lam))[0]
 
     lo, hi = (math.log(x) for x in lam_range)
     grid = np.linspace(lo, hi, 41)
@@ -561,12 +568,9 @@ def fit_relaxation(data: EscapeData, beta: float,
     k = int(np.argmin(costs))
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
     best = minimize_scalar(cost, bounds=(a, b), method="bounded", options={"xatol": 1e-6})
-    log_lam = float(best.x)
-    model, target = filtered(math.exp(log_lam))
-    norm = float(np.dot(model, model))
-    scale = float(np.dot(model, target / beta) / norm) if norm > 0 else math.nan
-    return {"lam": math.exp(log_lam), "scale": scale,
-            "residual": float(np.sqrt(np.mean((model - target) ** 2))),
+    lam = math.exp(float(best.x))
+    residual, offset, slope = regress(lam)
+    return {"lam": lam, "offset": offset, "slope": slope, "r2": 1.0 - residual / spread,
             "at_bound": bool(k in (0, grid.size - 1))}
 
 
@@ -577,7 +581,9 @@ class ModelFit:
     ``A``, ``R``: the escape rate's parameters; ``k0``: its time unit (per
     simulation time unit: model time = ``k0`` t); ``beta``: ``s = beta sigma``;
     ``lam_sim``: the segregation relaxation per simulation time unit, ``lam`` the
-    model's (``lam_sim / k0``).  ``errors``: bootstrap standard errors of each
+    model's (``lam_sim / k0``); ``relaxation``: :func:`fit_relaxation`'s
+    regression ``sigma = offset + slope s`` (the model: 0 and ``1 / beta``) and
+    its ``r2``.  ``errors``: bootstrap standard errors of each
     (``nan`` without a bootstrap); ``escapes``, ``duration``: what the fit saw.
     """
 
@@ -593,6 +599,7 @@ class ModelFit:
     segregation: bool
     bootstrap: int
     notes: list[str] = field(default_factory=list)
+    relaxation: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         def clean(v: float) -> float | None:
@@ -604,7 +611,9 @@ class ModelFit:
                 "errors": {k: clean(v) for k, v in self.errors.items()},
                 "escapes": self.escapes, "duration": self.duration,
                 "segregation": self.segregation, "bootstrap": self.bootstrap,
-                "notes": self.notes}
+                "notes": self.notes,
+                "relaxation": {k: (clean(v) if isinstance(v, float) else v)
+                               for k, v in self.relaxation.items()}}
 
     def params(self) -> Any:
         """The fitted :class:`~granular_clock.model.equations.ModelParams`."""
@@ -642,7 +651,7 @@ def fit_model(data: EscapeData, *, segregation: bool = True, bootstrap: int = 10
     for value, (lo, hi), name in ((theta[0], LOG_A_BOUNDS, "A"), (R, R_BOUNDS, "R")):
         if min(abs(value - lo), abs(value - hi)) < 1e-6:
             notes.append(f"{name} lies on the end of its search range")
-    relaxation = fit_relaxation(data, beta) if segregation else {"lam": math.nan}
+    relaxation = fit_relaxation(data) if segregation else {"lam": math.nan}
     lam_sim = float(relaxation["lam"])
     if relaxation.get("at_bound"):
         notes.append("the segregation relaxation rate lies at the end of the range searched")
@@ -657,7 +666,7 @@ def fit_model(data: EscapeData, *, segregation: bool = True, bootstrap: int = 10
         # lam from each time block on its own (a relaxation needs a stretch of
         # consecutive samples, which a resampled series would cut): the spread of
         # the block values over sqrt(blocks)
-        lams = np.array([fit_relaxation(data, beta, block=b)["lam"]
+        lams = np.array([fit_relaxation(data, block=b)["lam"]
                          for b in np.unique(data.sample_block)])
         lams = lams[np.isfinite(lams)]
         if lams.size >= 3:
@@ -666,4 +675,5 @@ def fit_model(data: EscapeData, *, segregation: bool = True, bootstrap: int = 10
     return ModelFit(A=A, R=R, k0=k0, beta=beta, lam_sim=lam_sim,
                     lam=lam_sim / k0 if math.isfinite(lam_sim) else math.nan, errors=errors,
                     escapes=data.escapes, duration=data.duration, segregation=segregation,
-                    bootstrap=len(estimates) - 1, notes=notes)
+                    bootstrap=len(estimates) - 1, notes=notes,
+                    relaxation=dict(relaxation) if segregation else {})

@@ -46,8 +46,8 @@ def plot_rate_surfaces(table: Any, fit: Any, *, path: str | Path | None = None,
             ax = axes[s, col]
             image = ax.pcolormesh(edges, edges, np.ma.masked_invalid(data.T), norm=norm,
                                   cmap="viridis")
-            ax.set_xlabel("n (fraction of the small discs in the compartment)")
-            ax.set_ylabel("m (fraction of the big discs)")
+            ax.set_xlabel("n (its share of the small discs)")
+            ax.set_ylabel("m (its share of the big discs)")
             ax.set_title(f"{name}: {title}")
         ax = axes[s, 2]
         good = (table.escapes[s, ..., 0] >= min_escapes) & np.isfinite(predicted[s])
