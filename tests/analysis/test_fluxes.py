@@ -173,3 +173,44 @@ def test_a_file_without_a_crossing_record_is_refused(tmp_path, capsys):
     assert main(["fluxes", str(path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "no crossing record" in err[0]
+
+
+def test_the_symmetric_threshold_is_the_models_hopf_point():
+    """At R = 3, lam = 0.1 the symmetric state loses stability at the Hopf point
+    A_H = 1.878607 (docs/model.md, from continuation)."""
+    from granular_clock.analysis.bridge import symmetric_threshold
+
+    assert symmetric_threshold(3.0, 0.1) == pytest.approx(1.878607, abs=2e-6)
+
+
+def test_the_prediction_is_the_models_cycle_in_simulation_time():
+    from granular_clock.analysis.bridge import model_prediction
+    from granular_clock.analysis.fluxes import ModelFit
+    from granular_clock.model.cycles import measure_cycle
+    from granular_clock.model.equations import ModelParams
+
+    fit = ModelFit(A=1.75, R=3.0, k0=0.02, beta=1.0, lam_sim=0.002, lam=0.1, errors={},
+                   escapes=0, duration=0.0, segregation=True, bootstrap=0)
+    out = model_prediction(fit)
+    cycle = measure_cycle(ModelParams(A=1.75, R=3.0, lam=0.1), t_transient=3000.0,
+                          t_max=40000.0)
+    assert out["regime"] == "periodic" and cycle.periodic
+    assert out["period"] == pytest.approx(cycle.period / 0.02, rel=1e-9)
+    assert out["phase_lag_cycles"] == pytest.approx(cycle.phase_lag / (2 * math.pi))
+    high = model_prediction(ModelFit(A=3.0, R=3.0, k0=0.02, beta=1.0, lam_sim=0.002,
+                                     lam=0.1, errors={}, escapes=0, duration=0.0,
+                                     segregation=True, bootstrap=0))
+    assert high["regime"] == "homogeneous" and high["A_threshold"] < 3.0
+
+
+def test_compare_writes_the_table_and_figure(run_file, tmp_path, capsys):
+    out = tmp_path / "cmp"
+    assert main(["fluxes", str(run_file), "--compare", "--bootstrap", "3", "--out",
+                 str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "regime sim" in text and "regime model" in text
+    rows = json.loads((out / "model_from_rates.json").read_text())
+    assert rows[0]["model"]["regime"] in ("periodic", "homogeneous", "asymmetric")
+    assert rows[0]["fit"]["A"] > 0
+    assert (out / "model_from_rates.csv").read_text().count("\n") == 2
+    assert (out / "model_from_rates.png").stat().st_size > 10_000

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,11 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", default=None, metavar="FILE",
                         help="save the measured rate surfaces beside the fitted model's")
+    parser.add_argument("--compare", action="store_true",
+                        help="fit each run on its own and set the fitted model's regime, "
+                             "period and phase lag beside the run's (a sweep's files)")
+    parser.add_argument("--out", default=None, metavar="DIR",
+                        help="with --compare: write model_from_rates.csv, .json and .png")
     parser.set_defaults(handler=fluxes_command)
 
 
@@ -86,9 +92,44 @@ def measure(paths: list[str], *, t_min: float | None = None, bins: int = 8,
     return {"data": data, "table": table, "fit": fit}
 
 
+def compare_command(args: argparse.Namespace) -> int:
+    """``granular-clock fluxes --compare``: each run against its fitted model."""
+    from pathlib import Path
+
+    from granular_clock.analysis.bridge import (
+        compare_run,
+        comparison_table,
+        plot_comparison,
+        write_comparison,
+    )
+
+    rows = []
+    for k, path in enumerate(args.runs, 1):
+        if not args.json:
+            print(f"[{k}/{len(args.runs)}] {path}", file=sys.stderr, flush=True)
+        rows.append(compare_run(path, t_min=args.t_min, bootstrap=args.bootstrap,
+                                blocks=args.blocks, seed=args.seed))
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        write_comparison(rows, out)
+        plot_comparison(rows, out / "model_from_rates.png")
+    if args.json:
+        print(json.dumps({"runs": rows}, sort_keys=True, allow_nan=False, default=lambda v: None))
+    else:
+        print(comparison_table(rows))
+    return 0
+
+
 def fluxes_command(args: argparse.Namespace) -> int:
     """Handler of ``granular-clock fluxes``."""
     _check(args)
+    if args.compare:
+        return compare_command(args)
+    if args.out:
+        from granular_clock.errors import UserInputError
+
+        raise UserInputError("--out goes with --compare (use --plot FILE for one figure)")
     out = measure(args.runs, t_min=args.t_min, bins=args.bins, sigma_bins=args.sigma_bins,
                   blocks=args.blocks, bootstrap=args.bootstrap,
                   segregation=not args.no_segregation, seed=args.seed)
