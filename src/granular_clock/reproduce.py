@@ -113,6 +113,10 @@ class ReproducePlan:
         Eggers model's pitchfork in ``one_component.png``.
     one_component_duration : float
         Simulated time of each one-component run.
+    rates_bootstrap : int
+        Bootstrap resamples of each sweep run's escape-rate fit in
+        ``model_from_rates.png`` (the model fitted to each run's crossings beside
+        the run: :mod:`granular_clock.analysis.bridge`); -1 skips that figure.
     animation : bool
         Also write ``clock.gif`` of the Fig. 1 run.
     animation_frames : int
@@ -139,6 +143,7 @@ class ReproducePlan:
     fig3: dict = field(default_factory=dict)
     one_component_gammas: tuple[float, ...] = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.3, 1.6)
     one_component_duration: float = 2000.0
+    rates_bootstrap: int = 20
     animation: bool = True
     animation_frames: int = 200
     workers: int = 2
@@ -220,6 +225,7 @@ PRESETS: dict[str, ReproducePlan] = {
         spectrum_duration=None,
         spectrum_collisions=500_000_000,
         model_t_end=800.0,
+        rates_bootstrap=50,
         animation_frames=600,
     ),
     "tiny": ReproducePlan(
@@ -236,6 +242,7 @@ PRESETS: dict[str, ReproducePlan] = {
               "phase": {"n_R": 6, "n_A": 6, "t_end": 600.0, "window": 200.0}},
         one_component_gammas=(0.5, 2.0),
         one_component_duration=100.0,
+        rates_bootstrap=0,
         animation_frames=5,
         workers=1,
     ),
@@ -489,6 +496,9 @@ def reproduce(
     if reused:
         log(f"{len(reused)} complete run files reused")
     runs = reused + (_run_tasks(tasks, plan.workers, log, progress) if tasks else [])
+    values_first_seed: dict[float, int] = {}
+    for value, seed in zip(values, seeds, strict=True):
+        values_first_seed.setdefault(value, seed)
     timings["simulations"] = time.perf_counter() - started
 
     # the sweep's table: every point is complete now, so run_sweep reads them back and
@@ -599,6 +609,35 @@ def reproduce(
         save(fig, "one_component.png")
         summary["one_component"] = {"table": "one_component.csv", "gamma_c": gamma_c}
         timings["one_component"] = time.perf_counter() - t0
+
+    if plan.rates_bootstrap >= 0:
+        t0 = time.perf_counter()
+        from granular_clock.analysis.bridge import (
+            compare_run,
+            plot_comparison,
+            write_comparison,
+        )
+
+        rows, skipped = [], []
+        for value, seed in zip(values, seeds, strict=True):
+            if seed != values_first_seed[value]:
+                continue  # one replica a gamma
+            path = sweep_dir / point_filename("gamma", value, seed)
+            try:
+                rows.append(compare_run(path, bootstrap=plan.rates_bootstrap))
+            except UserInputError as exc:  # too few crossings in a short run
+                skipped.append(f"gamma={value:g}: {exc}")
+        if rows:
+            write_comparison(rows, out)
+            fig = plot_comparison(rows)
+            save(fig, "model_from_rates.png")
+            summary["model_from_rates"] = {"table": "model_from_rates.csv",
+                                           "rows": "model_from_rates.json",
+                                           "bootstrap": plan.rates_bootstrap,
+                                           "skipped": skipped}
+        else:
+            missing["model_from_rates.png"] = "; ".join(skipped) or "no sweep run"
+        timings["model_from_rates"] = time.perf_counter() - t0
 
     if plan.animation:
         t0 = time.perf_counter()
