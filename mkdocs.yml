@@ -12,6 +12,7 @@ nav:
       - Geometry of the box: geometry.md
       - The empirical model: model.md
       - Signal analysis: analysis.md
+      - Escape rates and the fitted model: rates.md
       - Sweeps: sweeps.md
       - Figures: figures.md
       - Installing and versions: install.md

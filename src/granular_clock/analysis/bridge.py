@@ -129,6 +129,7 @@ def comparison_table(rows: list[dict[str, Any]]) -> str:
     def num(v: Any, digits: int = 3) -> str:
         return "-" if v is None else f"{v:.{digits}g}"
 
+    rows = sorted(rows, key=lambda r: r["gamma"])
     table = pd.DataFrame([{
         "gamma": f"{r['gamma']:g}",
         "A": f"{num(r['fit']['A'])}+-{num(r['fit']['errors']['A'], 2)}",
@@ -193,8 +194,11 @@ def plot_comparison(rows: list[dict[str, Any]], path: str | Path | None = None):
     fig, axes = plt.subplots(1, 4, figsize=(15, 3.6), constrained_layout=True)
     for ax, key, label in ((axes[0], "A", "A"), (axes[0], "R", "R"), (axes[1], "lam", "lam")):
         ax.errorbar(g, col("fit", key), yerr=err(key), fmt="o-", ms=4, capsize=2, label=label)
+    axes[0].plot(g, col("model", "A_threshold"), "k:",
+                 label="model's instability threshold A")
     axes[0].set_title("fitted A and R")
-    axes[0].legend(frameon=False)
+    axes[0].legend(frameon=False, fontsize=8, loc="upper right")
+    axes[0].set_ylim(bottom=0)
     axes[1].set_title("fitted lam (model time)")
     for ax, key, title in ((axes[2], "period", "period (simulation time)"),
                            (axes[3], "phase_lag_cycles", "phase lag of the big discs (cycles)")):
@@ -204,6 +208,9 @@ def plot_comparison(rows: list[dict[str, Any]], path: str | Path | None = None):
         ax.legend(frameon=False)
     for ax in axes:
         ax.set_xlabel("gamma")
+    escapes = [r["fit"]["escapes"] for r in rows]
+    fig.suptitle(f"{len(rows)} runs, one a gamma; {min(escapes)}-{max(escapes)} escapes a run; "
+                 "error bars: bootstrap over time blocks", fontsize=10)
     if path is not None:
         fig.savefig(path, dpi=120)
         plt.close(fig)
