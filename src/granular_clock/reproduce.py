@@ -51,6 +51,8 @@ from typing import Any
 
 import numpy as np
 
+from granular_clock.analysis.ratio_search import BOXES as RATIO_BOXES
+from granular_clock.analysis.ratio_search import Box as RatioBox
 from granular_clock.config import SimulationConfig, Species
 from granular_clock.errors import UserInputError
 
@@ -113,6 +115,11 @@ class ReproducePlan:
         Eggers model's pitchfork in ``one_component.png``.
     one_component_duration : float
         Simulated time of each one-component run.
+    ratio_boxes : tuple of Box
+        Boxes of the size-ratio search (``ratio_search.png``:
+        :mod:`granular_clock.analysis.ratio_search`); ``()`` skips it.
+    ratio_gammas, ratio_seeds, ratio_duration
+        Its ``gamma`` values, seeds a point and run length.
     rates_bootstrap : int
         Bootstrap resamples of each sweep run's escape-rate fit in
         ``model_from_rates.png`` (the model fitted to each run's crossings beside
@@ -143,6 +150,10 @@ class ReproducePlan:
     fig3: dict = field(default_factory=dict)
     one_component_gammas: tuple[float, ...] = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.3, 1.6)
     one_component_duration: float = 2000.0
+    ratio_boxes: tuple[Any, ...] = ()
+    ratio_gammas: tuple[float, ...] = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
+    ratio_seeds: int = 2
+    ratio_duration: float = 40000.0
     rates_bootstrap: int = 20
     animation: bool = True
     animation_frames: int = 200
@@ -171,6 +182,8 @@ class ReproducePlan:
         out["base"] = self.base.to_dict()
         out["sweep_gammas"] = list(self.sweep_gammas)
         out["one_component_gammas"] = list(self.one_component_gammas)
+        out["ratio_boxes"] = [dataclasses.asdict(b) for b in self.ratio_boxes]
+        out["ratio_gammas"] = list(self.ratio_gammas)
         return out
 
     # -- the runs ---------------------------------------------------------------------
@@ -226,6 +239,7 @@ PRESETS: dict[str, ReproducePlan] = {
         spectrum_collisions=500_000_000,
         model_t_end=800.0,
         rates_bootstrap=50,
+        ratio_boxes=RATIO_BOXES,
         animation_frames=600,
     ),
     "tiny": ReproducePlan(
@@ -243,6 +257,10 @@ PRESETS: dict[str, ReproducePlan] = {
         one_component_gammas=(0.5, 2.0),
         one_component_duration=100.0,
         rates_bootstrap=0,
+        ratio_boxes=(RatioBox("tiny_r4", 4.0, 40.0, 60, 12),),
+        ratio_gammas=(0.5,),
+        ratio_seeds=1,
+        ratio_duration=60.0,
         animation_frames=5,
         workers=1,
     ),
@@ -638,6 +656,22 @@ def reproduce(
         else:
             missing["model_from_rates.png"] = "; ".join(skipped) or "no sweep run"
         timings["model_from_rates"] = time.perf_counter() - t0
+
+    if plan.ratio_boxes:
+        t0 = time.perf_counter()
+        from granular_clock.analysis.ratio_search import plot_search, run_search, search_table
+
+        log(f"size-ratio search: {len(plan.ratio_boxes)} boxes x {len(plan.ratio_gammas)} "
+            f"gammas x {plan.ratio_seeds} seeds")
+        results = run_search(out / "ratio", boxes=plan.ratio_boxes, gammas=plan.ratio_gammas,
+                             seeds=plan.ratio_seeds, duration=plan.ratio_duration,
+                             max_workers=plan.workers,
+                             base=plan.base.replace(sample_interval=plan.sample_interval))
+        save(plot_search(results), "ratio_search.png")
+        (out / "ratio_search.md").write_text(search_table(results) + "\n")
+        summary["ratio_search"] = {"table": "ratio_search.md",
+                                   "boxes": [b.name for b in plan.ratio_boxes]}
+        timings["ratio_search"] = time.perf_counter() - t0
 
     if plan.animation:
         t0 = time.perf_counter()

@@ -25,7 +25,8 @@ def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_pat
     plan = PRESETS["tiny"]
     for name in [*FIGURE_FILES, ANIMATION_FILE, SWEEP_CSV, SUMMARY_FILE, "fig2a_spectrum.csv",
                  "fig2b_model.csv", "sweep/sweep.json", "one_component.png",
-                 "one_component.csv", "model_from_rates.png", "model_from_rates.csv"]:
+                 "one_component.csv", "model_from_rates.png", "model_from_rates.csv",
+                 "ratio_search.png", "ratio_search.md"]:
         assert (out / name).is_file(), name
         assert (out / name).stat().st_size > 0, name
     assert summary["missing"] == {}

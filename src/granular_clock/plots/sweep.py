@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -272,3 +272,56 @@ def plot_one_component(
     ax_model.set_title(r"Eggers model: pitchfork at $A_c = 1/2$")
     ax_model.legend(frameon=False, fontsize="small")
     return (ax_md, ax_model), gamma_c
+
+
+#: Marker colour of each regime in the regime map (stronger than the backgrounds).
+REGIME_MARKERS = {
+    "homogeneous": "#4a90d9",
+    "periodic": "#e8871e",
+    "intermittent": "#8e6bbf",
+    "asymmetric": "#c94a4a",
+}
+
+
+def plot_regime_map(boxes: Sequence[tuple[str, Sequence[Mapping[str, Any]]]], *,
+                    parameter: str = "gamma", ax=None, title: str | None = None):
+    """Regimes of several sweeps in one figure: one row per box (label, sweep
+    rows), one column per value of ``parameter``, one marker per replica coloured
+    by its regime (the sweep's classifier), and on the right of each row the
+    number of seeds and the median collisions a run.  Returns the axes."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    if ax is None:
+        _, ax = plt.subplots(figsize=(9, 0.8 + 0.75 * len(boxes)), constrained_layout=True)
+    used: list[str] = []
+    for y, (_, rows) in enumerate(boxes):
+        by_value: dict[float, list[Mapping[str, Any]]] = {}
+        for row in rows:
+            by_value.setdefault(float(row[parameter]), []).append(row)
+        collisions = [r.get("collisions") for r in rows if r.get("collisions")]
+        for x, group in sorted(by_value.items()):
+            k = len(group)
+            for j, row in enumerate(sorted(group, key=lambda r: r.get("seed", 0))):
+                regime = row.get("regime") or "unknown"
+                used.append(regime)
+                offset = (j - (k - 1) / 2) * 0.18
+                ax.plot(x, y + offset, "o", ms=9, color=REGIME_MARKERS.get(regime, "0.6"),
+                        mec="k", mew=0.4)
+        seeds = max((len(g) for g in by_value.values()), default=0)
+        note = f"{seeds} seeds"
+        if collisions:
+            note += f", {np.median(collisions) / 1e6:.0f}M coll."
+        ax.annotate(note, (1.01, y), xycoords=("axes fraction", "data"), va="center",
+                    fontsize=8)
+    ax.set_yticks(range(len(boxes)), [label for label, _ in boxes])
+    ax.set_ylim(-0.6, len(boxes) - 0.4)
+    ax.set_xlabel(parameter)
+    handles = [Line2D([], [], ls="", marker="o", ms=8, mec="k", mew=0.4,
+                      color=REGIME_MARKERS.get(r, "0.6"), label=r) for r in dict.fromkeys(used)]
+    ax.legend(handles=handles, loc="upper center",
+              bbox_to_anchor=(0.5, -0.18 - 0.02 * len(boxes)), ncol=len(handles),
+              frameon=False)
+    if title:
+        ax.set_title(title)
+    return ax
