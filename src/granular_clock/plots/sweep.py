@@ -299,7 +299,7 @@ def plot_regime_map(boxes: Sequence[tuple[str, Sequence[Mapping[str, Any]]]], *,
         by_value: dict[float, list[Mapping[str, Any]]] = {}
         for row in rows:
             by_value.setdefault(float(row[parameter]), []).append(row)
-        collisions = [r.get("collisions") for r in rows if r.get("collisions")]
+        collisions = [float(r["collisions"]) for r in rows if r.get("collisions")]
         for x, group in sorted(by_value.items()):
             k = len(group)
             for j, row in enumerate(sorted(group, key=lambda r: r.get("seed", 0))):
