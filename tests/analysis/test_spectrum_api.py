@@ -121,8 +121,62 @@ def test_peak_width_of_a_lorentzian_is_its_analytic_fwhm():
     f0, g = 0.01, 2e-4
     frequency = np.arange(0, 0.05, g / 50)
     power = 1.0 / (1.0 + ((frequency - f0) / g) ** 2)
-    peaks = Spectrum()._peaks(frequency, power, 1.0)
+    peaks = Spectrum()._peaks(frequency, power, 1.0, 8.0)
     assert peaks["peak_frequency"] == pytest.approx(f0, rel=1e-6)
     assert peaks["quality_factor"] == pytest.approx(f0 / (2 * g), rel=1e-3)
     plateau = np.array([1.0, 1.2, 1.1, 1.05, 1.0, 0.9])  # never below 0.6
-    assert np.isnan(Spectrum()._peaks(np.arange(6.0), plateau, 1.0)["quality_factor"])
+    assert np.isnan(Spectrum()._peaks(np.arange(6.0), plateau, 1.0, 8.0)["quality_factor"])
+
+
+def _ar1(n: int, phi: float, rng: np.random.Generator) -> np.ndarray:
+    from scipy.signal import lfilter
+
+    return lfilter([1.0], [1.0, -phi], rng.standard_normal(n + 500))[500:]
+
+
+def test_the_confidence_band_covers_the_true_spectrum_at_its_level():
+    """AR(1) noise ``x_k = phi x_(k-1) + e_k`` (unit variance ``e``) has the one-sided
+    spectrum ``2 / |1 - phi exp(-2 pi i f)|^2``.  At frequencies one bandwidth apart
+    (nearly independent estimates), over 40 records, the 90 % band must hold the
+    truth 90 % of the time: with 40 x 25 checks the fraction has a standard error
+    of about 0.01 (the estimates are not fully independent: 0.04 allowed)."""
+    rng = np.random.default_rng(4)
+    phi, n = 0.8, 6000
+    covered, total = 0, 0
+    for _ in range(40):
+        spectrum = Spectrum().compute(np.arange(float(n)), _ar1(n, phi, rng))
+        f = spectrum.frequency
+        lower, upper = spectrum.confidence_band(0.90)
+        true = 2.0 / np.abs(1.0 - phi * np.exp(-2j * np.pi * f)) ** 2
+        step = int(round(spectrum.resolution * 2 / (f[1] - f[0])))
+        picks = np.arange(step, f.size - step, step)[:25]
+        covered += int(np.sum((lower[picks] <= true[picks]) & (true[picks] <= upper[picks])))
+        total += picks.size
+    assert spectrum.dof == pytest.approx(8.0, rel=0.01)  # 8 n / (3 M), M = n / 3
+    assert abs(covered / total - 0.90) < 0.04, covered / total
+
+
+def test_noise_wiggles_are_not_satellites_but_a_real_second_line_is():
+    """A clean line in red noise: at 1 % family-wise, at most one record in 30
+    may show a satellite (expected 0.3); the old rule (any local maximum above 5 %
+    of the peak within half the peak frequency) marks several in most of them.
+    A second line of 60 % amplitude at 1.3 f0 is found in nearly every record (the
+    test's power at that strength: 29 of these 30; 28 required)."""
+    rng = np.random.default_rng(8)
+    n, f0 = 8000, 0.01
+    t = np.arange(float(n))
+    false_alarms = detections = old_rule = 0
+    for _ in range(30):
+        noise = 0.6 * _ar1(n, 0.9, rng)
+        clean = np.sin(2 * np.pi * f0 * t + rng.uniform(0, 2 * np.pi)) + noise
+        spectrum = Spectrum().compute(t, clean)
+        assert spectrum.peak_frequency == pytest.approx(f0, rel=0.05)
+        false_alarms += int(len(spectrum.satellites) > 0)
+        loose = Spectrum(significance=1 - 1e-12).compute(t, clean)
+        old_rule += int(len(loose.satellites) > 0)
+        second = clean + 0.6 * np.sin(2 * np.pi * 1.3 * f0 * t)
+        found = Spectrum().compute(t, second).satellites
+        detections += int(any(abs(p.frequency - 1.3 * f0) < 0.05 * f0 for p in found))
+    assert false_alarms <= 1
+    assert old_rule >= 10  # the wiggles are there: the test is what removes them
+    assert detections >= 28

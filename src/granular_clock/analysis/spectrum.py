@@ -29,7 +29,23 @@ spectrum without a local maximum (a monotonically falling, red spectrum) has no
 peak: ``peak_frequency`` is NaN.  ``quality_factor = f0 / FWHM``;
 ``peak_to_background = P(f0) / median(P)`` over ``0 < f <= 1/(2 dt)``.
 Satellite peaks: the other local maxima within ``satellite_window * f0`` of ``f0``
-whose height is at least ``satellite_min_ratio`` of the main peak.
+whose height is at least ``satellite_min_ratio`` of the main peak *and* that stand
+significantly above the spectrum around them (below).
+
+Confidence band and significance
+--------------------------------
+The lag-windowed estimate is distributed as ``S(f) chi^2_nu / nu`` with
+``nu = 2 n / sum_k w(k)^2`` equivalent degrees of freedom (``8 n / (3 M)`` for the
+Hann window: 8 at the default ``M = n / 3``), so the pointwise ``level`` band of
+the true spectrum is ``[nu P / chi^2_nu(1 - a/2), nu P / chi^2_nu(a/2)]``, ``a =
+1 - level`` (:meth:`Spectrum.confidence_band`).  A local maximum is a peak only if
+it stands above its valley, the higher of the two minima that separate it from
+higher ground on either side (its topographic prominence, scipy.signal's
+``peak_prominences``): the ratio of two estimates more than a bandwidth apart is
+``F(nu, nu)``-distributed when the spectrum is flat between them, and a candidate
+is kept when ``P_peak / P_valley`` exceeds the ``1 - significance / k``
+quantile of ``F(nu, nu)``, ``k`` the number of candidates (Bonferroni: at most a
+``significance`` chance, 1 % by default, that any noise wiggle passes).
 """
 
 from __future__ import annotations
@@ -104,6 +120,8 @@ class Spectrum:
         peak ``f0``.
     satellite_min_ratio : float
         Smallest height of a satellite relative to the main peak.
+    significance : float
+        Family-wise false-alarm probability of the satellites' test (module doc).
 
     Examples
     --------
@@ -118,6 +136,7 @@ class Spectrum:
         oversample: int = 8,
         satellite_window: float = 0.5,
         satellite_min_ratio: float = 0.05,
+        significance: float = 0.01,
     ) -> None:
         if max_lag is not None and not (math.isfinite(max_lag) and max_lag > 0):
             raise UserInputError(f"max_lag must be a positive time or None, got {max_lag!r}")
@@ -133,6 +152,9 @@ class Spectrum:
         self._oversample = int(oversample)
         self._satellite_window = float(satellite_window)
         self._satellite_min_ratio = float(satellite_min_ratio)
+        if not 0 < significance < 1:
+            raise UserInputError(f"significance must be in (0, 1), got {significance!r}")
+        self._significance = float(significance)
         self._results: dict[str, Any] | None = None
 
     # -- computation ----------------------------------------------------------------
@@ -172,7 +194,10 @@ class Spectrum:
         # has no scipy.signal counterpart (welch and periodogram average segments)
         cov = autocovariance(x, lag)
         variance = float(cov[0])
-        weighted = cov * lag_window(lag)
+        window = lag_window(lag)
+        # equivalent degrees of freedom: 2 n / sum over k = -M..M of w(k)^2
+        dof = 2.0 * n / float(window[0] ** 2 + 2.0 * np.sum(window[1:] ** 2))
+        weighted = cov * window
         size = 1 << int(np.ceil(np.log2(self._oversample * 2 * lag)))
         padded = np.zeros(size)
         padded[: lag + 1] = weighted
@@ -193,12 +218,14 @@ class Spectrum:
             "variance": variance,
             "frequency": frequency,
             "power": power,
-            **self._peaks(frequency, power, variance),
+            "dof": dof,
+            **self._peaks(frequency, power, variance, dof),
         }
         return self
 
     def _peaks(
-        self, frequency: NDArray[np.float64], power: NDArray[np.float64], variance: float
+        self, frequency: NDArray[np.float64], power: NDArray[np.float64], variance: float,
+        dof: float,
     ) -> dict[str, Any]:
         none = {
             "peak_frequency": math.nan,
@@ -211,7 +238,8 @@ class Spectrum:
             return none
         # The local maxima and the half-power width are scipy.signal's find_peaks and
         # peak_widths (the main peak refined by a parabola through its three bins).
-        from scipy.signal import find_peaks, peak_widths
+        from scipy.signal import find_peaks, peak_prominences, peak_widths
+        from scipy.stats import f as f_distribution
 
         maxima, _ = find_peaks(power)
         if maxima.size == 0:
@@ -235,13 +263,19 @@ class Spectrum:
         else:
             fwhm = (right - left) * df
         background = float(np.median(power[1:]))
+        candidates = [int(i) for i in maxima
+                      if i != main and abs(frequency[i] - f0) <= self._satellite_window * f0
+                      and power[i] / peak_power >= self._satellite_min_ratio]
         satellites = []
-        for i in maxima:
-            if i == main or abs(frequency[i] - f0) > self._satellite_window * f0:
-                continue
-            ratio = power[i] / peak_power
-            if ratio >= self._satellite_min_ratio:
-                satellites.append(SpectralPeak(float(frequency[i]), float(power[i]), float(ratio)))
+        if candidates:
+            prominence = peak_prominences(power, candidates)[0]
+            threshold = float(f_distribution.ppf(1.0 - self._significance / len(candidates),
+                                                 dof, dof))
+            for i, p in zip(candidates, prominence, strict=True):
+                valley = power[i] - p
+                if valley <= 0 or power[i] / valley > threshold:
+                    satellites.append(SpectralPeak(float(frequency[i]), float(power[i]),
+                                                   float(power[i] / peak_power)))
         satellites.sort(key=lambda p: -p.power)
         return {
             "peak_frequency": float(f0),
@@ -322,8 +356,26 @@ class Spectrum:
 
     @property
     def satellites(self) -> tuple[SpectralPeak, ...]:
-        """Secondary peaks around the main one, highest first."""
+        """Secondary peaks around the main one that pass the significance test,
+        highest first."""
         return self._get("satellites")
+
+    @property
+    def dof(self) -> float:
+        """Equivalent degrees of freedom ``nu`` of the estimate (module doc)."""
+        return self._get("dof")
+
+    def confidence_band(self, level: float = 0.95) -> tuple[NDArray[np.float64],
+                                                            NDArray[np.float64]]:
+        """Pointwise ``level`` confidence band ``(lower, upper)`` of the true spectrum
+        on :attr:`frequency` (chi-square with :attr:`dof` degrees of freedom)."""
+        from scipy.stats import chi2
+
+        if not 0 < level < 1:
+            raise UserInputError(f"level must be in (0, 1), got {level!r}")
+        nu, power = self._get("dof", "confidence_band"), self.power
+        a = 1.0 - level
+        return (nu * power / chi2.ppf(1.0 - a / 2, nu), nu * power / chi2.ppf(a / 2, nu))
 
     # -- plotting -------------------------------------------------------------------
     def plot(self, ax: Any = None) -> Any:
@@ -344,6 +396,9 @@ class Spectrum:
 
             _, ax = plt.subplots()
         positive = power > 0
+        lower, upper = self.confidence_band()
+        ax.fill_between(frequency[positive], lower[positive], upper[positive], color="0.85",
+                        lw=0, label=f"95 % band ({self.dof:.0f} dof)")
         ax.semilogy(frequency[positive], power[positive], lw=1.0, color="k")
         if math.isfinite(self.peak_frequency):
             ax.axvline(self.peak_frequency, color="C3", lw=0.8, ls="--",

@@ -140,6 +140,9 @@ def plot_fig2a_spectrum(
         label = rf"${_species_symbol(s)}$ ({names[s]})"
         if math.isfinite(f0):
             label += rf", peak $T = {1 / f0:.0f}$"
+        lower, upper = spectrum.confidence_band(0.95)
+        ax.fill_between(f[positive], lower[positive], upper[positive], color=color,
+                        alpha=0.15, lw=0)
         ax.semilogy(f[positive], p[positive], color=color, lw=1.1, label=label)
         if math.isfinite(f0):
             ax.plot([f0], [spectrum.peak_power], "v", color=color, ms=7, mec="k", mew=0.5)
@@ -152,13 +155,17 @@ def plot_fig2a_spectrum(
             "peak_period": _finite(spectrum.peak_period),
             "quality_factor": _finite(spectrum.quality_factor),
             "satellites": [[p.frequency, p.relative_power] for p in spectrum.satellites],
+            "dof": spectrum.dof,
         }
     from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
 
     handles, _ = ax.get_legend_handles_labels()
     handles += [
         Line2D([], [], ls="", marker="v", color="0.4", mec="k", mew=0.5, label="main peak"),
-        Line2D([], [], ls="", marker="o", color="0.4", mfc="white", label="satellite peaks"),
+        Line2D([], [], ls="", marker="o", color="0.4", mfc="white",
+               label="satellite peaks (1 % test)"),
+        Patch(color="0.4", alpha=0.15, label="95 % confidence band"),
     ]
     ax.legend(handles=handles, fontsize=7, frameon=False, loc="upper right")
     if f_max > 0:
