@@ -158,3 +158,31 @@ def test_the_run_file_holds_the_record(tmp_path):
         np.testing.assert_array_equal(result.crossings[key], value, err_msg=key)
     written = read_crossings(tmp_path / "run.h5", pending=False)
     assert len(written["t"]) <= len(from_file["t"])
+
+
+def test_a_file_ending_with_pending_crossings_has_them_in_its_record(tmp_path):
+    """The run file's rows lack the crossings made since each disc's last event;
+    ``read_crossings`` adds them from the committed state.  Find an end time with
+    such crossings (they are rare: a few stops in a hundred), end a run there and
+    read its file."""
+    config = paper_box(duration=1000.0)
+    sim = Simulation(config)
+    end = None
+    for k in range(1, 2000):
+        sim.advance(0.05 * k)
+        if len(sim.pending_crossings()["t"]):
+            end = 0.05 * k
+            break
+    assert end is not None
+    result = simulate(config.replace(duration=end), out=tmp_path / "run.h5",
+                      handle_signals=False)
+    written = read_crossings(tmp_path / "run.h5", pending=False)
+    complete = read_crossings(tmp_path / "run.h5")
+    assert len(complete["t"]) > len(written["t"])
+    in_memory = simulate(config.replace(duration=end), handle_signals=False)
+    for key, value in in_memory.crossings.items():
+        np.testing.assert_array_equal(complete[key], value, err_msg=key)
+    final = replay_counts(_start_counts(config), complete, np.array([end]))[0]
+    np.testing.assert_array_equal(final, compartment_counts(
+        compartment_of(result.final["x"], config), result.final["species"], 2,
+        config.n_compartments))
