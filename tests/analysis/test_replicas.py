@@ -113,3 +113,45 @@ def test_summarize_counts_only_finite_numbers_and_keeps_the_first_rows_columns()
     assert "extra" not in second  # its first row has no such column
     assert list(first)[:4] == ["gamma", "replicas", "regime", "regime_agreement"]
     assert summarize([], "gamma") == []
+
+
+def _freezing_rows(values, replicas, gamma_ss, width, seed=0):
+    """Replicas that freeze (asymmetric) with probability ``1 / (1 + exp((g -
+    gamma_ss) / width))``, else tick: the known transition point is ``gamma_ss``."""
+    rng = np.random.default_rng(seed)
+    rows = []
+    for g in values:
+        p = 1.0 / (1.0 + math.exp((g - gamma_ss) / width))
+        for r in range(replicas):
+            rows.append({"gamma": g, "seed": r,
+                         "regime": "asymmetric" if rng.uniform() < p else "periodic"})
+    return rows
+
+
+def test_freezing_point_covers_the_known_transition_at_its_level():
+    """Over 60 synthetic sweeps with a known gamma** = 0.37, the 95 % interval holds
+    it in at least 85 % of them (binomial: 57 +- 1.7 of 60 expected; the
+    interpolation's bias between grid values is small here)."""
+    from granular_clock.analysis.replicas import freezing_point
+
+    values = [0.30, 0.33, 0.36, 0.39, 0.42, 0.45]
+    hits = 0
+    for k in range(60):
+        out = freezing_point(_freezing_rows(values, 8, 0.37, 0.015, seed=k), "gamma",
+                             resamples=400, seed=k)
+        assert out["estimate"] is not None
+        lo, hi = out["ci95"]
+        hits += int(lo <= 0.37 <= hi)
+    assert hits >= 51, hits
+    one = freezing_point(_freezing_rows(values, 8, 0.37, 0.015), "gamma")
+    assert one["estimate"] == pytest.approx(0.37, abs=0.02)
+    assert one["fractions"][0.30]["replicas"] == 8
+
+
+def test_freezing_point_says_why_it_cannot_tell():
+    from granular_clock.analysis.replicas import freezing_point
+
+    moving = [{"gamma": g, "regime": "periodic"} for g in (0.5, 0.6)]
+    assert "no value with half" in freezing_point(moving, "gamma")["reason"]
+    frozen = [{"gamma": g, "regime": "asymmetric"} for g in (0.3, 0.4)]
+    assert "outside the sweep" in freezing_point(frozen, "gamma")["reason"]

@@ -148,3 +148,66 @@ def oscillation_onset(rows: Sequence[Mapping[str, Any]], parameter: str, species
         if len(roots) >= 0.9 * resamples:
             ci = [float(np.percentile(roots, 2.5)), float(np.percentile(roots, 97.5))]
     return {"estimate": estimate, "ci95": ci, "values": sorted(samples), "method": method}
+
+
+#: Regimes that count as frozen (below ``gamma**``) and as moving (above it).
+FROZEN = ("asymmetric",)
+MOVING = ("periodic", "intermittent")
+
+
+def freezing_point(rows: Sequence[Mapping[str, Any]], parameter: str, *,
+                   resamples: int = 2000, seed: int = 0) -> dict[str, Any]:
+    """``gamma**``: where the replicas stop moving and freeze in an asymmetric state.
+
+    At each value the fraction ``p`` of replicas classified ``asymmetric`` (of those
+    ``asymmetric``, ``periodic`` or ``intermittent``); ``gamma**`` is where ``p``
+    falls through 1/2 between the highest value with ``p >= 1/2`` and the next one
+    up, by linear interpolation (a replica-counting estimate: it needs no model of
+    the transition).  The 95 % interval resamples the replicas at each value with
+    replacement (bootstrap), ``resamples`` times.
+
+    Returns ``estimate``, ``ci95``, ``fractions`` (value -> ``p`` and replica count)
+    and ``method``; or ``estimate`` ``None`` with ``reason`` when the sweep holds no
+    frozen value or none above it.
+    """
+    method = ("fraction of replicas frozen (asymmetric) against the parameter, "
+              "interpolated through 1/2; bootstrap over replicas")
+    groups: dict[float, list[int]] = {}
+    for row in rows:
+        regime = row.get("regime")
+        if regime in FROZEN or regime in MOVING:
+            groups.setdefault(float(row[parameter]), []).append(int(regime in FROZEN))
+    values = sorted(groups)
+    fractions = {v: {"frozen": float(np.mean(groups[v])), "replicas": len(groups[v])}
+                 for v in values}
+
+    def crossing(p: Mapping[float, float]) -> float | None:
+        frozen = [v for v in values if p[v] >= 0.5]
+        if not frozen:
+            return None
+        low = max(frozen)
+        above = [v for v in values if v > low]
+        if not above:
+            return None
+        high = above[0]
+        a, b = p[low], p[high]
+        return float(low + (a - 0.5) / (a - b) * (high - low)) if a != b else float(high)
+
+    estimate = crossing({v: fractions[v]["frozen"] for v in values})
+    if estimate is None:
+        reason = ("no value with half the replicas frozen" if not any(
+            f["frozen"] >= 0.5 for f in fractions.values())
+            else "no moving value above the frozen ones: the transition is outside the sweep")
+        return {"estimate": None, "ci95": None, "fractions": fractions, "method": method,
+                "reason": reason}
+    rng = np.random.default_rng(seed)
+    roots = []
+    for _ in range(resamples):
+        p = {v: float(np.mean(rng.choice(groups[v], size=len(groups[v])))) for v in values}
+        r = crossing(p)
+        if r is not None:
+            roots.append(r)
+    ci = None
+    if len(roots) >= 0.9 * resamples and any(len(g) >= 2 for g in groups.values()):
+        ci = [float(np.percentile(roots, 2.5)), float(np.percentile(roots, 97.5))]
+    return {"estimate": estimate, "ci95": ci, "fractions": fractions, "method": method}

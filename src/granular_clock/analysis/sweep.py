@@ -169,11 +169,20 @@ class SweepResult:
         return {name: oscillation_onset(self.rows, self.parameter, name)
                 for name in self.species_names} if self.rows else {}
 
+    def freezing(self) -> dict[str, Any]:
+        """Where the replicas freeze in an asymmetric state (``gamma**`` for a sweep
+        of ``gamma``), with a 95 % interval from the replicas
+        (:func:`granular_clock.analysis.replicas.freezing_point`)."""
+        from granular_clock.analysis.replicas import freezing_point
+
+        return freezing_point(self.rows, self.parameter) if self.rows else {}
+
     def to_dict(self) -> dict[str, Any]:
         out = {**self.manifest(), "rows": list(self.rows)}
         if self.rows and len(self.summary) < len(self.rows):  # replicas
             out["summary"] = [{k: _finite(v) for k, v in row.items()} for row in self.summary]
             out["onset"] = self.onset()
+            out["freezing"] = self.freezing()
         return out
 
     def to_json(self) -> str:

@@ -158,6 +158,14 @@ def format_summary(result) -> str:
             lines.append(f"onset of the oscillation ({name}): {result.parameter}* = "
                          f"{onset['estimate']:.4g}" + (f", 95 % interval [{ci[0]:.4g}, "
                                                      f"{ci[1]:.4g}]" if ci else ""))
+    freezing = result.freezing()
+    if freezing and freezing.get("estimate") is not None:
+        ci = freezing["ci95"]
+        lines.append(f"freezing into an asymmetric state: {result.parameter}** = "
+                     f"{freezing['estimate']:.4g}" + (f", 95 % interval [{ci[0]:.4g}, "
+                                                     f"{ci[1]:.4g}]" if ci else ""))
+    elif freezing:
+        lines.append(f"freezing into an asymmetric state: not estimated: {freezing['reason']}")
     return "\n".join(lines)
 
 
