@@ -155,3 +155,32 @@ def test_freezing_point_says_why_it_cannot_tell():
     assert "no value with half" in freezing_point(moving, "gamma")["reason"]
     frozen = [{"gamma": g, "regime": "asymmetric"} for g in (0.3, 0.4)]
     assert "outside the sweep" in freezing_point(frozen, "gamma")["reason"]
+
+
+def test_within_run_errors_predict_the_spread_between_independent_runs():
+    """Block errors of one run are honest: over 24 independent synthetic clocks
+    (period 200 wandering by 20 % a cycle, 40 cycles each), the mean of the
+    within-run standard errors matches the standard deviation of the run values
+    within the scatter of 24 runs (a standard deviation from 24 values is known to
+    about 15 %; a factor 0.6-1.6 allowed).  (The phase lag's block errors came out
+    at half the spread, so they are not reported; blocks cut anywhere, not at whole
+    cycles, gave the asymmetry amplitude three times its spread.)"""
+    from granular_clock.analysis.summary import analyze_signal
+    from granular_clock.analysis.synthetic import clock_signal
+
+    t = np.arange(0.0, 8000.0, 2.0)
+    values: dict[str, list[float]] = {"mean_cycle_period": [], "oscillation_amplitude": [],
+                                      "asymmetry_amplitude": []}
+    errors: dict[str, list[float]] = {k: [] for k in values}
+    for k in range(24):
+        out = analyze_signal(t, clock_signal(t, period=200.0, seed=100 + k), t_min=0.0)
+        se = out["standard_errors"]
+        values["mean_cycle_period"].append(out["period_spread"]["small"]["mean_cycle_period"])
+        values["oscillation_amplitude"].append(out["oscillation_amplitude"]["small"])
+        values["asymmetry_amplitude"].append(out["asymmetry_amplitude"]["small"])
+        for key in ("mean_cycle_period", "oscillation_amplitude", "asymmetry_amplitude"):
+            errors[key].append(se["small"][key])
+    for key in values:
+        spread = float(np.std(values[key], ddof=1))
+        predicted = float(np.mean(errors[key]))
+        assert 0.6 < predicted / spread < 1.6, (key, predicted, spread)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -268,6 +268,7 @@ def analyze_signal(
             "coherence": _number(lag.coherence),
         }
     result["phase_lag"] = lags
+    result["standard_errors"] = _within_run_errors(ts, xs, names, spectra, cycles, unresolved)
     details = criteria.to_dict()
     result["regime_criteria"] = {
         "thresholds": details["thresholds"],
@@ -302,3 +303,30 @@ def analyze_signal(
             for s in range(1, species)
         }
     return result
+
+
+def _within_run_errors(ts: np.ndarray, xs: np.ndarray, names: Sequence[str], spectra: Any,
+                       cycles: Any, unresolved: Mapping[str, Any]) -> dict[str, Any]:
+    """Standard errors from blocks of one run (:mod:`granular_clock.analysis.blocks`):
+    of the mean cycle period and the oscillation amplitude from blocks of cycles,
+    of the asymmetry amplitude from blocks of whole cycles (time blocks without
+    cycles); ``None`` where there are too few blocks.  The phase lag gets none: on
+    synthetic clocks its block errors came out half the spread between independent
+    runs (``tests/analysis/test_replicas.py``), so its error comes from replicas."""
+    from granular_clock.analysis.blocks import block_error, time_block_error
+
+    out: dict[str, Any] = {}
+    period0 = spectra[0].peak_period if names[0] not in unresolved else math.nan
+    for s, name in enumerate(names):
+        c = cycles[s]
+        period = spectra[s].peak_period if name not in unresolved else math.nan
+        entry: dict[str, Any] = {
+            "mean_cycle_period": block_error(c.periods),
+            "oscillation_amplitude": block_error(0.5 * np.asarray(c.swings)),
+            "asymmetry_amplitude": time_block_error(
+                ts, period if math.isfinite(period) else period0,
+                lambda b, s=s: float(np.mean(np.abs(xs[b, s] - 0.5))), c.crossing_times),
+        }
+        out[name] = {k: _number(v) if v is not None else None for k, v in entry.items()}
+    return out
+
