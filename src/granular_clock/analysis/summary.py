@@ -320,12 +320,15 @@ def _within_run_errors(ts: np.ndarray, xs: np.ndarray, names: Sequence[str], spe
     for s, name in enumerate(names):
         c = cycles[s]
         period = spectra[s].peak_period if name not in unresolved else math.nan
+
+        def asymmetry(b: np.ndarray, s: int = s) -> float:
+            return float(np.mean(np.abs(xs[b, s] - 0.5)))
+
         entry: dict[str, Any] = {
             "mean_cycle_period": block_error(c.periods),
             "oscillation_amplitude": block_error(0.5 * np.asarray(c.swings)),
             "asymmetry_amplitude": time_block_error(
-                ts, period if math.isfinite(period) else period0,
-                lambda b, s=s: float(np.mean(np.abs(xs[b, s] - 0.5))), c.crossing_times),
+                ts, period if math.isfinite(period) else period0, asymmetry, c.crossing_times),
         }
         out[name] = {k: _number(v) if v is not None else None for k, v in entry.items()}
     return out
