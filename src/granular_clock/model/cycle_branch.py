@@ -504,22 +504,45 @@ def start_from_integration(problem: Problem, y0: NDArray[np.float64], p: float, 
         return float(f0 @ (x - y))
 
     back.direction = 1.0  # type: ignore[attr-defined]
-    sol = solve_ivp(fun, (0.0, t_end), y, method="LSODA", jac=jac, rtol=1e-10, atol=1e-12,
-                    events=back, dense_output=True)
-    times, states = sol.t_events[0], sol.y_events[0]
-    ok = times > t_min
-    if not np.any(ok):
+    # the event search starts at t_min, off the hyperplane (started on it, with the
+    # event function exactly 0 at t = 0, the root bracketing of solve_ivp can fail);
+    # without a period guess it runs in windows of doubling length until three
+    # returns are found (or t_max)
+    t0 = t_min
+    y_cur = solve_ivp(fun, (0.0, t_min), y, method="LSODA", jac=jac, rtol=1e-10,
+                      atol=1e-12).y[:, -1]
+    window = t_end - t_min if period_guess else 1.0 / speed
+    found_t: list[float] = []
+    found_y: list[NDArray[np.float64]] = []
+    lo, hi = y_cur.copy(), y_cur.copy()
+    while t0 < t_end and len(found_t) < 3:
+        s = solve_ivp(fun, (t0, min(t0 + window, t_end)), y_cur, method="LSODA", jac=jac,
+                      rtol=1e-10, atol=1e-12, events=back)
+        found_t += s.t_events[0].tolist()
+        found_y += list(s.y_events[0])
+        lo, hi = np.minimum(lo, s.y.min(axis=1)), np.maximum(hi, s.y.max(axis=1))
+        t0, y_cur = float(s.t[-1]), s.y[:, -1]
+        window *= 2.0
+        if period_guess:
+            break
+    if not found_t:
         raise UserInputError(f"no cycle at {problem.name}={p!r}: the trajectory from the start "
                              "does not return")
-    gaps = np.linalg.norm(states[ok] - y, axis=1)
-    T = float(times[ok][np.argmin(gaps)])
-    gap = float(gaps.min())
-    scale = max(float(np.ptp(sol.sol(np.linspace(0, T, 200)), axis=1).max()), 1e-12)
+    gaps = np.linalg.norm(np.array(found_y) - y, axis=1)
+    # the first return about as close as the closest (within a factor 10, or 1e-6 of
+    # the orbit's size: returns after several periods are as close, to round-off,
+    # but the period is the first of them)
+    size = max(float(np.max(hi - lo)), 1e-12)
+    k = int(np.nonzero(gaps <= max(10.0 * gaps.min(), 1e-6 * size))[0][0])
+    T, gap = float(found_t[k]), float(gaps[k])
+    path = solve_ivp(fun, (0.0, T), y, method="LSODA", jac=jac, rtol=1e-10, atol=1e-12,
+                     dense_output=True).sol
+    scale = max(float(np.ptp(path(np.linspace(0, T, 200)), axis=1).max()), 1e-12)
     if gap > 1e-2 * scale:
         raise UserInputError(f"the start at {problem.name}={p!r} is not near a cycle: its "
                              f"nearest return is {gap:.3g} away (orbit size {scale:.3g})")
     tt = np.linspace(0.0, T, 40 * n_intervals * 4 + 1)
-    guess = orbit_from_samples(tt, sol.sol(tt).T, T, p, n_intervals)
+    guess = orbit_from_samples(tt, path(tt).T, T, p, n_intervals)
     res = correct(problem, guess, guess, tol=tol, max_iter=20)
     if res.converged:
         mesh = adapted_mesh(res.orbit)
