@@ -382,8 +382,10 @@ def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, 
     """Fit ``p = p_* + c exp(-T / b)`` to the cycles of a branch with ``T >= T_max / 2``.
 
     That is ``T = b ln(1/|p - p_*|) + const``: the period law near an orbit
-    homoclinic to a saddle, with ``b = 1/lambda_u`` (``lambda_u`` the saddle's
-    unstable eigenvalue).  ``b`` is found by a bounded scalar search, ``p_*`` and
+    homoclinic to a saddle with real leading eigenvalues ``lambda_u > 0 > -lambda_s``:
+    ``b = 1/lambda_u`` if ``lambda_s > lambda_u`` (attracting cycles), ``b = 1/lambda_s``
+    if ``lambda_s < lambda_u`` (repelling ones; times the number of passages of the
+    saddle per period in both cases).  ``b`` is found by a bounded scalar search, ``p_*`` and
     ``c`` by linear least squares for each ``b``.  At least the last 4 points are used.
 
     Returns

@@ -153,3 +153,34 @@ def nearest_fixed_point(branch: CycleBranch, R: float, lam: float, variant: str 
     d, fp = best
     return {"kind": fp.kind, "state": fp.state.tolist(), "distance": d,
             "unstable_eigenvalue": float(fp.eigenvalues[0].real), "A": c.p}
+
+
+def closest_approach(branch: CycleBranch, state: NDArray[np.float64], *, samples: int = 40000
+                     ) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
+    """Closest distance ``delta`` of each cycle of ``branch`` to ``state``, and its passages.
+
+    A cycle near an orbit homoclinic to the saddle ``state`` passes it in a time
+    ``(1/lambda_u + 1/lambda_s) ln(1/delta) + O(1)`` per passage (linear flow near
+    the saddle: entering at ``epsilon`` from its stable manifold, the orbit is
+    closest at ``delta ~ epsilon^(lambda_s/(lambda_s + lambda_u))`` and leaves after
+    ``ln(1/epsilon)/lambda_u``; ``lambda_s`` the leading stable rate), so ``T``
+    against ``ln(1/delta)`` has slope ``k (1/lambda_u + 1/lambda_s)`` for ``k``
+    passages per period.
+
+    Returns
+    -------
+    delta : array, shape (n,)
+    passages : int array, shape (n,)
+        Local minima of the distance below ``1.5 delta`` in one period (each cycle
+        sampled at ``samples`` equally spaced ``tau``).
+    """
+    state = np.asarray(state, dtype=float)
+    delta = np.empty(len(branch.points))
+    passages = np.empty(len(branch.points), dtype=np.int64)
+    tau = np.linspace(0.0, 1.0, samples, endpoint=False)
+    for i, c in enumerate(branch.points):
+        d = np.linalg.norm(c.orbit.evaluate(tau) - state, axis=1)
+        delta[i] = d.min()
+        low = (d < np.roll(d, 1)) & (d <= np.roll(d, -1)) & (d < 1.5 * delta[i])
+        passages[i] = int(low.sum())
+    return delta, passages
