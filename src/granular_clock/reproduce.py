@@ -14,6 +14,7 @@ Fig. 2a left           a sweep in ``gamma`` (:func:`~granular_clock.analysis.swe
 Fig. 2a right          one long run at ``spectrum_gamma`` (0.48)
 Fig. 2b                the Fig. 1 run and the model at ``lam=0.1, R=3, A=1.67``
 Fig. 3                 the model's bifurcation and phase diagrams
+Fig. 3b curves         the model's two-parameter curves (full plan only)
 animation              the Fig. 1 run (``clock.gif``)
 =====================  =========================================================
 
@@ -25,6 +26,7 @@ Layout of the output folder ``DIR``::
     DIR/sweep.csv                       the sweep table (one row per point)
     DIR/fig1_snapshots.png, fig2a_bifurcation.png, fig2a_spectrum.png, fig2a.png,
     DIR/fig2b_timeseries.png, fig3_model.png, clock.gif
+    DIR/fig3_curves.png, fig3_curves.json  the two-parameter curves (full plan)
     DIR/fig2a_spectrum.csv              frequency, power of each species
     DIR/fig2b_model.csv                 the model's t, n, m, s_L, s_R
     DIR/summary.json                    plan, timings, analyses, what each figure shows
@@ -64,6 +66,8 @@ FIGURE_FILES = (
     "fig3_model.png",
 )
 ANIMATION_FILE = "clock.gif"
+#: The two-parameter curves of the model (the full plan only, ``ReproducePlan.curves``).
+CURVES_FILE = "fig3_curves.png"
 SUMMARY_FILE = "summary.json"
 SWEEP_CSV = "sweep.csv"
 
@@ -107,6 +111,12 @@ class ReproducePlan:
         and ``phase`` (for :func:`~granular_clock.model.phase_diagram.phase_diagram`)
         dicts; empty means the model's defaults (41 values of ``A``, a 100 x 100
         ``(R, A)`` grid: about a minute).
+    curves : dict or None
+        The two-parameter curves of the model over its raster phase diagram
+        (``fig3_curves.png``, :func:`model_curves`): keyword arguments of
+        :func:`model_curves` (``{}`` its defaults: 23 values of ``R``, a 60 x 60
+        raster, several minutes); ``None`` skips the figure (the quick plan: the
+        fold of cycles is continued value by value and is slow).
     one_component_gammas : tuple of float
         ``gamma`` values of the one-component demon (paper, section 2: 300 equal
         discs in a 40 x 40 box, random start; ``()`` skips it), drawn beside the
@@ -137,6 +147,7 @@ class ReproducePlan:
     sample_interval: float = 5.0
     model_t_end: float = 600.0
     fig3: dict = field(default_factory=dict)
+    curves: dict | None = None
     one_component_gammas: tuple[float, ...] = (0.4, 0.6, 0.8, 0.9, 1.0, 1.1, 1.3, 1.6)
     one_component_duration: float = 2000.0
     animation: bool = True
@@ -220,6 +231,7 @@ PRESETS: dict[str, ReproducePlan] = {
         spectrum_duration=None,
         spectrum_collisions=500_000_000,
         model_t_end=800.0,
+        curves={},
         animation_frames=600,
     ),
     "tiny": ReproducePlan(
@@ -583,6 +595,14 @@ def reproduce(
         save(fig, "fig3_model.png")
     timings["figure_3"] = time.perf_counter() - t0
 
+    if plan.curves is not None:
+        t0 = time.perf_counter()
+        fig, summary["fig3_curves"] = model_curves(**plan.curves)
+        save(fig, CURVES_FILE)
+        (out / "fig3_curves.json").write_text(
+            json.dumps(_jsonable(summary["fig3_curves"]), indent=1) + "\n")
+        timings["figure_3_curves"] = time.perf_counter() - t0
+
     if plan.one_component_gammas:
         t0 = time.perf_counter()
         from granular_clock.analysis.sweep import one_component_config, one_component_sweep
@@ -623,6 +643,40 @@ def reproduce(
     (out / SUMMARY_FILE).write_text(json.dumps(_jsonable(summary), indent=1) + "\n")
     log(f"done in {timings['total']:.0f} s: {len(figures)} figures, summary in {SUMMARY_FILE}")
     return summary
+
+
+def model_curves(
+    *, lam: float = 0.1, R_range: tuple[float, float] = (0.5, 6.0),
+    A_range: tuple[float, float] = (0.8, 3.0), base: float = 3.0, n: int = 23,
+    n_raster: int = 60,
+) -> tuple[Any, dict[str, Any]]:
+    """Fig. 3b with every boundary a computed curve: ``granular-clock model curves
+    --parameter R`` (the symmetric state's Hopf and pitchfork curves, the asymmetric
+    states' Hopf curve, the fold of cycles continued from ``R = base``, the
+    codimension-two points) over the raster phase diagram at ``lam``.
+
+    Returns
+    -------
+    (figure, dict)
+        The figure and :meth:`TwoParameterDiagram.to_dict` without the raster
+        (its size), plus the options.
+    """
+    import matplotlib.pyplot as plt
+
+    from granular_clock.model.two_parameter import two_parameter_diagram
+    from granular_clock.plots.model import plot_two_parameter
+
+    values = np.unique(np.concatenate([np.linspace(*R_range, n), [base]]))
+    raster = np.linspace(*R_range, n_raster) if n_raster else None
+    diagram = two_parameter_diagram("R", values, {"lam": lam}, A_range, base=base,
+                                    raster_n_A=n_raster, raster_values=raster)
+    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
+    plot_two_parameter(diagram, ax)
+    data = diagram.to_dict()
+    data.pop("raster", None)
+    data["options"] = {"lam": lam, "R_range": list(R_range), "A_range": list(A_range),
+                       "base": base, "n": n, "n_raster": n_raster}
+    return fig, data
 
 
 def _check_sweep_folder(sweep_dir: Path, base: SimulationConfig, values: Sequence[float],
