@@ -10,7 +10,7 @@ import json
 
 import numpy as np
 import pytest
-from model_reference import hopf_point, symmetric_eigenvalues
+from model_reference import hopf_point, pitchfork_point, symmetric_eigenvalues
 
 from granular_clock.cli import main
 from granular_clock.model.continuation import all_symmetric_bifurcations, range_containing
@@ -32,21 +32,33 @@ def test_every_bifurcation_of_the_symmetric_state_is_found(R):
     assert all(lo < p.A < hi for p in found)
 
 
-def test_bifurcation_without_a_range_contains_the_hopf_point_at_R4(tmp_path, capsys):
-    """At R = 4 the symmetric Hopf point lies above the old default range's 2.2
-    (issue 13); with no range the command finds it (against the independent
-    bisection of model_reference, both exact to ~1e-9: rel 1e-7)."""
-    A_h, omega_h = hopf_point(4.0)
-    assert A_h > 2.2
-    assert main(["model", "bifurcation", "--R", "4", "--n-A", "3", "--no-transition",
-                 "--json", "--out", str(tmp_path)]) == 0
+@pytest.mark.parametrize("R", [3.0, 4.0])
+def test_bifurcation_without_a_range_brackets_every_symmetric_bifurcation(R, tmp_path, capsys):
+    """Issue 13, item 4: ``model bifurcation --R R --lam 0.1`` with no A range.  At R = 4
+    the symmetric Hopf point lies above the old default range's 2.2; with no range
+    the command finds it and the pitchfork (against the independent eigenvalue
+    scans of model_reference, both exact to ~1e-9: rel 1e-7), every bifurcation
+    of the JSON lies inside the rows' A range, and the range is the documented
+    [0.85 A_first, 1.15 A_last] over the symmetric points."""
+    A_h, omega_h = hopf_point(R)
+    A_p = pitchfork_point(R)
+    if R == 4.0:
+        assert A_h > 2.2
+    assert main(["model", "bifurcation", "--R", str(R), "--lam", "0.1", "--n-A", "3",
+                 "--no-transition", "--json", "--out", str(tmp_path)]) == 0
     data = json.loads(capsys.readouterr().out)
     sym = [h for h in data["hopf"] if h["branch"] == "symmetric"]
     assert sym and sym[-1]["A"] == pytest.approx(A_h, rel=1e-7)
     assert sym[-1]["omega"] == pytest.approx(omega_h, rel=1e-7)
+    pitch = [p for p in data["bifurcations"]
+             if p["kind"] == "pitchfork" and p["branch"] == "symmetric"]
+    assert pitch and pitch[-1]["A"] == pytest.approx(A_p, rel=1e-7)
     A_rows = [row["A"] for row in data["branches"]]
     assert A_rows[0] < min(p["A"] for p in data["bifurcations"])
-    assert A_rows[-1] > A_h
+    assert A_rows[-1] > max(p["A"] for p in data["bifurcations"])
+    first = min(p["A"] for p in data["bifurcations"] if p["branch"] == "symmetric")
+    assert A_rows[0] == pytest.approx(0.85 * first, rel=1e-12)
+    assert A_rows[-1] == pytest.approx(1.15 * A_h, rel=1e-7)
 
 
 def test_model_cycles_from_the_hopf_point_ends_in_a_fold(tmp_path, capsys):
