@@ -117,3 +117,20 @@ def test_symmetric_curves_and_their_bogdanov_takens_point():
     assert len(ends) == 1 and 2.0 < ends[0]["q"] < 2.5
     w = symmetric_eigenvalues(ends[0]["A"], ends[0]["q"])
     assert np.sort(np.abs(w))[1] < 1e-4
+
+
+@pytest.mark.parametrize("reverse", [False, True])
+def test_a_fold_curve_ending_in_a_vanishing_cycle_is_marked_at_either_end(reverse):
+    """The (R, A) fold curve runs from the Bogdanov-Takens end (small R, cycle shrinking
+    to amplitude ~0.008) up to R = 6: the vanishing cycle is marked whichever end of
+    the curve it is at (it was only looked for at the last point)."""
+    from granular_clock.model.two_parameter import Curve, crossings
+
+    q, A = [2.145, 3.0, 6.0], [1.462, 1.611, 2.428]
+    extra = [{"period": 7362.0, "amplitude_n": 0.0084}, {"period": 187.5, "amplitude_n": 0.39},
+             {"period": 194.0, "amplitude_n": 0.46}]
+    if reverse:
+        q, A, extra = q[::-1], A[::-1], extra[::-1]
+    marks = crossings([Curve("LPC", q, A, extra)])
+    assert marks == [{"curves": ["LPC", "vanishing cycle"], "q": 2.145, "A": 1.462,
+                      "period": 7362.0}]

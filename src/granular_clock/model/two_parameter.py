@@ -137,12 +137,17 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
     by continuing a few small steps in ``A`` (one way, then the other).  Where that
     fails the step in ``q`` is halved (up to ``max_halvings`` times per step), so
     the curve gets within ``step / 2^max_halvings`` of where the fold stops being
-    found.
+    found (``step`` the smallest spacing of ``values``: no step is made smaller).
     """
     curve = Curve("LPC")
     point = start
     targets = [float(q) for q in values]
     current = targets[0]
+    # no step below the smallest sampling step / 2^max_halvings: near an end where the
+    # fold's period diverges (a Bogdanov-Takens point) successes at ever smaller steps
+    # would otherwise creep towards it without end
+    floor = float(np.min(np.abs(np.diff(targets)))) / 2**max_halvings if len(targets) > 1 \
+        else 0.0
     k = 0
     halvings = 0
     while k < len(targets):
@@ -150,8 +155,8 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
         found = _next_fold(parameter, q, fixed, point)
         if found is None:
             # the fold may still exist part of the way: halve the step (up to
-            # max_halvings times for each step)
-            if halvings >= max_halvings or k == 0:
+            # max_halvings times for each step, never below the floor)
+            if halvings >= max_halvings or k == 0 or abs(q - current) / 2 < floor:
                 break
             targets.insert(k, 0.5 * (current + q))
             halvings += 1
@@ -189,8 +194,9 @@ def _next_fold(parameter: str, q: float, fixed: dict[str, float], point: CyclePo
 
 
 def crossings(curves: list[Curve]) -> list[dict[str, object]]:
-    """Points where two curves cross (piecewise-linear), and where a fold curve ends with
-    a vanishing cycle (amplitude below 1e-2): candidate codimension-two points."""
+    """Points where two curves cross (piecewise-linear), and where a fold curve ends (at
+    either end) with a vanishing cycle (amplitude below 1e-2): candidate
+    codimension-two points."""
     out: list[dict[str, object]] = []
     for i, a in enumerate(curves):
         for b in curves[i + 1:]:
@@ -208,8 +214,12 @@ def crossings(curves: list[Curve]) -> list[dict[str, object]]:
                 out.append({"curves": [a.kind, b.kind], "q": float(q),
                             "A": float(np.interp(q, qa, Aa))})
     for c in curves:
-        if c.kind == "LPC" and c.extra and c.extra[-1].get("amplitude_n", 1.0) < 1e-2:
-            out.append({"curves": ["LPC", "vanishing cycle"], "q": c.q[-1], "A": c.A[-1]})
+        if c.kind != "LPC" or not c.extra:
+            continue
+        for end in sorted({0, len(c.extra) - 1}):
+            if c.extra[end].get("amplitude_n", 1.0) < 1e-2:
+                out.append({"curves": ["LPC", "vanishing cycle"], "q": c.q[end],
+                            "A": c.A[end], "period": c.extra[end].get("period")})
     return out
 
 
