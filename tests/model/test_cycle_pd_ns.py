@@ -26,7 +26,7 @@ Mutation check (by hand, each on a copy of ``src`` run against this file):
 - NS test over the real multipliers instead of the complex pairs: the two-Hopf test
   fails (no NS);
 - the names PD and NS swapped in the detection loop: all three branch tests fail;
-- the secant location cut to one trial: all three fail (PD at ``mu = -3.6e-3``, NS
+- the secant location cut to one trial: all three fail (PD at ``mu = -3.5e-3``, NS
   rejected as off the unit circle, Roessler multiplier 5e-5 from -1).
 - (the secant replaced by bisection: all pass, as they should: same zero.)
 """
