@@ -85,3 +85,16 @@ def test_the_two_branches_close_in_on_one_homoclinic_parameter_from_both_sides(b
         stars.append(np.linalg.lstsq(X, A, rcond=None)[0][0])
     assert Ab[-1] < stars[0] < As[-1] and Ab[-1] < stars[1] < As[-1]
     assert abs(stars[0] - stars[1]) < 1e-4
+
+
+def test_both_branches_end_as_homoclinic_approaches(branches):
+    """Both branches stop with the signature of a homoclinic approach (period grown by
+    half, monotone, largest multiplier above 1e6).  The small cycles' law
+    A = A* + c exp(-T/b) is resolved over the computed cycles (b = 28 < the fitted
+    span of T); the big cycle's is not (A nearly linear in T: b at the search's upper
+    end, flagged resolved = False, so its A* is not reported as the end)."""
+    big, small = branches
+    assert big.end == small.end == "homoclinic"
+    assert np.abs(big.points[-1].multipliers).max() > 1e6
+    assert small.homoclinic["resolved"] and not big.homoclinic["resolved"]
+    assert small.homoclinic["b"] < small.homoclinic["T_max"] / 2

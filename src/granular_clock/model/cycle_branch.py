@@ -28,7 +28,8 @@ cycle shrinks to a point (``"hopf"``: amplitude below ``amplitude_floor``, the
 branch has reached a Hopf point), the period exceeds ``period_max``
 (``"homoclinic"``: the period grows without bound while the parameter converges,
 see :func:`homoclinic_fit`; also when the corrector gives up on such an approach,
-:func:`_homoclinic_signature`), the step budget is spent (``"steps"``) or the
+:func:`_homoclinic_signature`: period grown by half, and the branch parallel to
+the period axis or a multiplier above 1e6), the step budget is spent (``"steps"``) or the
 corrector fails even with the smallest step (``"failed"``).  A failure before
 the first step is an error (:class:`~granular_clock.errors.UserInputError`).
 """
@@ -36,6 +37,7 @@ the first step is an error (:class:`~granular_clock.errors.UserInputError`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -133,7 +135,7 @@ class CycleBranch:
     special: list[SpecialPoint]
     end: str
     parameter: str = "p"
-    homoclinic: dict[str, float] | None = None
+    homoclinic: dict[str, Any] | None = None
 
     @property
     def p(self) -> NDArray[np.float64]:
@@ -365,7 +367,11 @@ def continue_cycles(
 def _homoclinic_signature(points: list[CyclePoint], last: int = 8) -> bool:
     """The branch stopped while running into a homoclinic orbit: over the last points
     the period grew monotonically, by at least half its smallest value on the branch,
-    and the branch had turned (almost) parallel to the period axis (``|dp/ds| < 1e-3``).
+    and either the branch had turned (almost) parallel to the period axis
+    (``|dp/ds| < 1e-3``) or its largest multiplier had passed ``1e6`` (the cycle
+    passes a saddle closely; with a weak stable rate, ``lambda_s < lambda_u``, the
+    parameter converges slowly, ``|p - p*| ~ delta^(1 + lambda_s/lambda_u)``, and
+    ``dp/ds`` stays above 1e-3 until the computation stops).
 
     Near such an orbit the discrete problem loses accuracy (the monodromy's entries
     grow like ``exp(lambda_u T)``), so the branch usually stops before ``period_max``.
@@ -374,29 +380,42 @@ def _homoclinic_signature(points: list[CyclePoint], last: int = 8) -> bool:
         return False
     T = np.array([c.T for c in points[-last:]])
     T_min = min(c.T for c in points)
+    near_saddle = float(np.abs(points[-1].multipliers).max()) > 1e6
     return bool(np.all(np.diff(T) > 0) and T[-1] > 1.5 * T_min
-                and abs(points[-1].dp_ds) < 1e-3)
+                and (abs(points[-1].dp_ds) < 1e-3 or near_saddle))
 
 
-def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, float]:
+def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, Any]:
     """Fit ``p = p_* + c exp(-T / b)`` to the cycles of a branch with ``T >= T_max / 2``.
 
     That is ``T = b ln(1/|p - p_*|) + const``: the period law near an orbit
     homoclinic to a saddle with real leading eigenvalues ``lambda_u > 0 > -lambda_s``:
     ``b = 1/lambda_u`` if ``lambda_s > lambda_u`` (attracting cycles), ``b = 1/lambda_s``
     if ``lambda_s < lambda_u`` (repelling ones; times the number of passages of the
-    saddle per period in both cases).  ``b`` is found by a bounded scalar search, ``p_*`` and
-    ``c`` by linear least squares for each ``b``.  At least the last 4 points are used.
+    saddle per period in both cases).  ``b`` is found by a bounded scalar search
+    (``[span/200, 20 span]``, ``span`` the fitted range of ``T``), ``p_*`` and ``c`` by
+    linear least squares for each ``b``.  Only the points after the branch's last
+    turn in ``p`` count (the law holds on one side of ``p_*``); at least the last 4
+    points are used.
 
     Returns
     -------
     dict with ``p_star``, ``b``, ``rate`` (``1/b``), ``rms`` (in ``p``), ``T_max``,
-    ``points`` (how many were fitted).
+    ``points`` (how many were fitted) and ``resolved``: ``False`` when ``b`` exceeds
+    the fitted span of ``T`` (the exponential changes by less than a factor ``e``
+    over the fitted cycles: ``p`` is nearly linear in ``T``, the cycles are not yet
+    where the law holds and ``p_star`` means nothing) or sits at the lower bound.
     """
     from scipy.optimize import minimize_scalar
 
     p = np.asarray(p, dtype=float)
     T = np.asarray(T, dtype=float)
+    # only the last stretch monotone in p (after the branch's last fold: the law
+    # holds on one side of p_*)
+    step = np.sign(np.diff(p))
+    turns = np.nonzero(step[:-1] * step[1:] < 0)[0]
+    if turns.size and p.size - (turns[-1] + 1) >= 4:
+        p, T = p[turns[-1] + 1:], T[turns[-1] + 1:]
     keep = max(int(np.sum(T >= 0.5 * T.max())), 4)
     p, T = p[-keep:], T[-keep:]
     span = float(T.max() - T.min())
@@ -411,8 +430,9 @@ def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, 
                           method="bounded", options={"xatol": 1e-10})
     b = float(np.exp(res.x))
     rms, coef = fit(b)
+    resolved = bool(1.01 * lo < b < span)
     return {"p_star": float(coef[0]), "b": b, "rate": 1.0 / b, "rms": rms,
-            "T_max": float(T.max()), "points": keep}
+            "T_max": float(T.max()), "points": keep, "resolved": resolved}
 
 
 def start_from_hopf(problem: Problem, x0: NDArray[np.float64], p0: float, *,

@@ -130,7 +130,8 @@ def lower_end(branch: CycleBranch) -> BranchEnd | None:
                              last_stable)
     if last_stable == len(branch.points) - 1 and branch.end in ("homoclinic", "hopf"):
         c = branch.points[-1]
-        p = branch.homoclinic["p_star"] if branch.homoclinic else c.p
+        fit = branch.homoclinic
+        p = fit["p_star"] if fit and fit.get("resolved", True) else c.p
         return BranchEnd(branch.end, p, c.T, c.multipliers, last_stable)
     return None
 
