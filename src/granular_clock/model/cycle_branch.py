@@ -28,7 +28,8 @@ cycle shrinks to a point (``"hopf"``: amplitude below ``amplitude_floor``, the
 branch has reached a Hopf point), the period exceeds ``period_max``
 (``"homoclinic"``: the period grows without bound while the parameter converges,
 see :func:`homoclinic_fit`; also when the corrector gives up on such an approach,
-:func:`_homoclinic_signature`), the step budget is spent (``"steps"``) or the
+:func:`_homoclinic_signature`: period grown by half, and the branch parallel to
+the period axis or a multiplier above 1e6), the step budget is spent (``"steps"``) or the
 corrector fails even with the smallest step (``"failed"``).  A failure before
 the first step is an error (:class:`~granular_clock.errors.UserInputError`).
 """
@@ -36,6 +37,7 @@ the first step is an error (:class:`~granular_clock.errors.UserInputError`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -133,7 +135,7 @@ class CycleBranch:
     special: list[SpecialPoint]
     end: str
     parameter: str = "p"
-    homoclinic: dict[str, float] | None = None
+    homoclinic: dict[str, Any] | None = None
 
     @property
     def p(self) -> NDArray[np.float64]:
@@ -365,7 +367,11 @@ def continue_cycles(
 def _homoclinic_signature(points: list[CyclePoint], last: int = 8) -> bool:
     """The branch stopped while running into a homoclinic orbit: over the last points
     the period grew monotonically, by at least half its smallest value on the branch,
-    and the branch had turned (almost) parallel to the period axis (``|dp/ds| < 1e-3``).
+    and either the branch had turned (almost) parallel to the period axis
+    (``|dp/ds| < 1e-3``) or its largest multiplier had passed ``1e6`` (the cycle
+    passes a saddle closely; with a weak stable rate, ``lambda_s < lambda_u``, the
+    parameter converges slowly, ``|p - p*| ~ delta^(1 + lambda_s/lambda_u)``, and
+    ``dp/ds`` stays above 1e-3 until the computation stops).
 
     Near such an orbit the discrete problem loses accuracy (the monodromy's entries
     grow like ``exp(lambda_u T)``), so the branch usually stops before ``period_max``.
@@ -374,27 +380,42 @@ def _homoclinic_signature(points: list[CyclePoint], last: int = 8) -> bool:
         return False
     T = np.array([c.T for c in points[-last:]])
     T_min = min(c.T for c in points)
+    near_saddle = float(np.abs(points[-1].multipliers).max()) > 1e6
     return bool(np.all(np.diff(T) > 0) and T[-1] > 1.5 * T_min
-                and abs(points[-1].dp_ds) < 1e-3)
+                and (abs(points[-1].dp_ds) < 1e-3 or near_saddle))
 
 
-def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, float]:
+def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, Any]:
     """Fit ``p = p_* + c exp(-T / b)`` to the cycles of a branch with ``T >= T_max / 2``.
 
     That is ``T = b ln(1/|p - p_*|) + const``: the period law near an orbit
-    homoclinic to a saddle, with ``b = 1/lambda_u`` (``lambda_u`` the saddle's
-    unstable eigenvalue).  ``b`` is found by a bounded scalar search, ``p_*`` and
-    ``c`` by linear least squares for each ``b``.  At least the last 4 points are used.
+    homoclinic to a saddle with real leading eigenvalues ``lambda_u > 0 > -lambda_s``:
+    ``b = 1/lambda_u`` if ``lambda_s > lambda_u`` (attracting cycles), ``b = 1/lambda_s``
+    if ``lambda_s < lambda_u`` (repelling ones; times the number of passages of the
+    saddle per period in both cases).  ``b`` is found by a bounded scalar search
+    (``[span/200, 20 span]``, ``span`` the fitted range of ``T``), ``p_*`` and ``c`` by
+    linear least squares for each ``b``.  Only the points after the branch's last
+    turn in ``p`` count (the law holds on one side of ``p_*``); at least the last 4
+    points are used.
 
     Returns
     -------
     dict with ``p_star``, ``b``, ``rate`` (``1/b``), ``rms`` (in ``p``), ``T_max``,
-    ``points`` (how many were fitted).
+    ``points`` (how many were fitted) and ``resolved``: ``False`` when ``b`` exceeds
+    the fitted span of ``T`` (the exponential changes by less than a factor ``e``
+    over the fitted cycles: ``p`` is nearly linear in ``T``, the cycles are not yet
+    where the law holds and ``p_star`` means nothing) or sits at the lower bound.
     """
     from scipy.optimize import minimize_scalar
 
     p = np.asarray(p, dtype=float)
     T = np.asarray(T, dtype=float)
+    # only the last stretch monotone in p (after the branch's last fold: the law
+    # holds on one side of p_*)
+    step = np.sign(np.diff(p))
+    turns = np.nonzero(step[:-1] * step[1:] < 0)[0]
+    if turns.size and p.size - (turns[-1] + 1) >= 4:
+        p, T = p[turns[-1] + 1:], T[turns[-1] + 1:]
     keep = max(int(np.sum(T >= 0.5 * T.max())), 4)
     p, T = p[-keep:], T[-keep:]
     span = float(T.max() - T.min())
@@ -409,8 +430,9 @@ def homoclinic_fit(p: NDArray[np.float64], T: NDArray[np.float64]) -> dict[str, 
                           method="bounded", options={"xatol": 1e-10})
     b = float(np.exp(res.x))
     rms, coef = fit(b)
+    resolved = bool(1.01 * lo < b < span)
     return {"p_star": float(coef[0]), "b": b, "rate": 1.0 / b, "rms": rms,
-            "T_max": float(T.max()), "points": keep}
+            "T_max": float(T.max()), "points": keep, "resolved": resolved}
 
 
 def start_from_hopf(problem: Problem, x0: NDArray[np.float64], p0: float, *,
@@ -504,22 +526,45 @@ def start_from_integration(problem: Problem, y0: NDArray[np.float64], p: float, 
         return float(f0 @ (x - y))
 
     back.direction = 1.0  # type: ignore[attr-defined]
-    sol = solve_ivp(fun, (0.0, t_end), y, method="LSODA", jac=jac, rtol=1e-10, atol=1e-12,
-                    events=back, dense_output=True)
-    times, states = sol.t_events[0], sol.y_events[0]
-    ok = times > t_min
-    if not np.any(ok):
+    # the event search starts at t_min, off the hyperplane (started on it, with the
+    # event function exactly 0 at t = 0, the root bracketing of solve_ivp can fail);
+    # without a period guess it runs in windows of doubling length until three
+    # returns are found (or t_max)
+    t0 = t_min
+    y_cur = solve_ivp(fun, (0.0, t_min), y, method="LSODA", jac=jac, rtol=1e-10,
+                      atol=1e-12).y[:, -1]
+    window = t_end - t_min if period_guess else 1.0 / speed
+    found_t: list[float] = []
+    found_y: list[NDArray[np.float64]] = []
+    lo, hi = y_cur.copy(), y_cur.copy()
+    while t0 < t_end and len(found_t) < 3:
+        s = solve_ivp(fun, (t0, min(t0 + window, t_end)), y_cur, method="LSODA", jac=jac,
+                      rtol=1e-10, atol=1e-12, events=back)
+        found_t += s.t_events[0].tolist()
+        found_y += list(s.y_events[0])
+        lo, hi = np.minimum(lo, s.y.min(axis=1)), np.maximum(hi, s.y.max(axis=1))
+        t0, y_cur = float(s.t[-1]), s.y[:, -1]
+        window *= 2.0
+        if period_guess:
+            break
+    if not found_t:
         raise UserInputError(f"no cycle at {problem.name}={p!r}: the trajectory from the start "
                              "does not return")
-    gaps = np.linalg.norm(states[ok] - y, axis=1)
-    T = float(times[ok][np.argmin(gaps)])
-    gap = float(gaps.min())
-    scale = max(float(np.ptp(sol.sol(np.linspace(0, T, 200)), axis=1).max()), 1e-12)
+    gaps = np.linalg.norm(np.array(found_y) - y, axis=1)
+    # the first return about as close as the closest (within a factor 10, or 1e-6 of
+    # the orbit's size: returns after several periods are as close, to round-off,
+    # but the period is the first of them)
+    size = max(float(np.max(hi - lo)), 1e-12)
+    k = int(np.nonzero(gaps <= max(10.0 * gaps.min(), 1e-6 * size))[0][0])
+    T, gap = float(found_t[k]), float(gaps[k])
+    path = solve_ivp(fun, (0.0, T), y, method="LSODA", jac=jac, rtol=1e-10, atol=1e-12,
+                     dense_output=True).sol
+    scale = max(float(np.ptp(path(np.linspace(0, T, 200)), axis=1).max()), 1e-12)
     if gap > 1e-2 * scale:
         raise UserInputError(f"the start at {problem.name}={p!r} is not near a cycle: its "
                              f"nearest return is {gap:.3g} away (orbit size {scale:.3g})")
     tt = np.linspace(0.0, T, 40 * n_intervals * 4 + 1)
-    guess = orbit_from_samples(tt, sol.sol(tt).T, T, p, n_intervals)
+    guess = orbit_from_samples(tt, path(tt).T, T, p, n_intervals)
     res = correct(problem, guess, guess, tol=tol, max_iter=20)
     if res.converged:
         mesh = adapted_mesh(res.orbit)
