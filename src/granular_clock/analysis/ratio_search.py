@@ -56,15 +56,22 @@ BOXES = (
 )
 #: The ``gamma`` values of each sweep.
 GAMMAS = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
+#: Higher ``gamma`` for the boxes still clustered at 1.0 (a second sweep of each
+#: into ``<name>_hi``: a sweep folder holds one sweep).
+HIGH_GAMMAS = (1.4, 2.0, 3.0)
+HIGH_BOXES = ("r4_W138", "r6_W169", "r4_W200")
 
 
 def run_search(out_dir: str | Path, *, boxes: Sequence[Box] = BOXES,
                gammas: Sequence[float] = GAMMAS, seeds: int = 2, duration: float = 40000.0,
                scheduler: str | None = None, max_workers: int | None = None,
-               base: SimulationConfig | None = None, progress: bool = False
+               base: SimulationConfig | None = None, progress: bool = False,
+               high_gammas: Sequence[float] = HIGH_GAMMAS,
+               high_boxes: Sequence[str] = HIGH_BOXES,
                ) -> list[tuple[Box, list[dict[str, Any]]]]:
     """One sweep a box into ``out_dir/<box name>`` (complete run files are read,
-    not run again); returns each box with its sweep's rows.  The points and seeds
+    not run again), and for ``high_boxes`` a second one at ``high_gammas`` into
+    ``out_dir/<box name>_hi``; returns each box with its sweeps' rows.  The points and seeds
     are those of ``granular-clock sweep --values G1,G2,... --seeds K`` (seed
     ``base.seed + index``), so the command and this function share their files."""
     from granular_clock.analysis.sweep import run_sweep
@@ -73,10 +80,16 @@ def run_search(out_dir: str | Path, *, boxes: Sequence[Box] = BOXES,
     results = []
     for box in boxes:
         config = box.config(base).replace(duration=float(duration), collisions=None)
-        values = [float(g) for g in gammas for _ in range(seeds)]
-        sweep = run_sweep(config, "gamma", values, out_dir=out / box.name,
-                          scheduler=scheduler, max_workers=max_workers, progress=progress)
-        results.append((box, list(sweep.rows)))
+        rows: list[dict[str, Any]] = []
+        passes = [(box.name, gammas)]
+        if box.name in high_boxes and high_gammas:
+            passes.append((f"{box.name}_hi", high_gammas))
+        for folder, values_of_pass in passes:
+            values = [float(g) for g in values_of_pass for _ in range(seeds)]
+            sweep = run_sweep(config, "gamma", values, out_dir=out / folder,
+                              scheduler=scheduler, max_workers=max_workers, progress=progress)
+            rows += list(sweep.rows)
+        results.append((box, rows))
     return results
 
 
@@ -88,9 +101,13 @@ def read_search(out_dir: str | Path, boxes: Sequence[Box] = BOXES
 
     results = []
     for box in boxes:
-        path = Path(out_dir) / box.name / "sweep.json"
-        if path.is_file():
-            results.append((box, list(json.loads(path.read_text())["rows"])))
+        rows = []
+        for folder in (box.name, f"{box.name}_hi"):
+            path = Path(out_dir) / folder / "sweep.json"
+            if path.is_file():
+                rows += list(json.loads(path.read_text())["rows"])
+        if rows:
+            results.append((box, rows))
     return results
 
 
