@@ -158,6 +158,25 @@ def test_dask_cluster_gives_the_local_numbers(local: SweepResult, dask_cluster, 
         assert read_root_attrs(tmp_path / "dask" / name)["complete"]
 
 
+def test_replicas_on_dask_equal_local_replicas_and_are_not_run_again(dask_cluster, tmp_path):
+    """Issue 17: sweeps with replicas (a value repeated with consecutive seeds) give
+    the same numbers on a real Dask scheduler and worker as on local processes, and
+    a second call reads the finished replicas instead of running them again."""
+    values = [0.5, 0.5, 0.5]
+    base = tiny_base().replace(duration=20.0)
+    here = run_sweep(base, "gamma", values, out_dir=tmp_path / "local", max_workers=2,
+                     progress=False)
+    there = run_sweep(base, "gamma", values, out_dir=tmp_path / "dask",
+                      scheduler=dask_cluster, progress=False)
+    assert list(there.table["seed"]) == [0, 1, 2]
+    assert physics(there).equals(physics(here))
+    assert [s["replicas"] for s in there.summary] == [3]
+    again = run_sweep(base, "gamma", values, out_dir=tmp_path / "dask",
+                      scheduler=dask_cluster, progress=False)
+    assert list(again.table["status"]) == ["read", "read", "read"]
+    assert physics(again).equals(physics(here))
+
+
 def test_unreachable_scheduler_refused(tmp_path, monkeypatch):
     monkeypatch.setattr(sweep_module, "CONNECT_TIMEOUT", 2.0)
     with pytest.raises(UserInputError, match="cannot connect"):
