@@ -5,7 +5,8 @@ The boxes keep the paper's 500 small + 100 big discs and ``H = 185`` (so that
 ``gamma = T_G / (m g H)`` means the same) and change the big discs' diameter and
 the width ``W``.  What sets the regimes most is the number of layers of discs
 covering the floor, ``(N_small sigma_small + N_big sigma_big) / W`` (6.5 in the
-default box): the boxes below match it at ratios 4 and 6 and bracket it at ratio 4.
+default box): the boxes below match it at ratios 4 and 6, and at ratio 4 also try
+the default's width (4.5 layers).
 """
 
 from __future__ import annotations
@@ -46,11 +47,11 @@ class Box:
 
 
 #: The boxes searched (docs/ratio.md): the default, ratio 4 at the default's floor
-#: coverage and on either side of it, ratio 6 at the default's coverage.
+#: coverage and at a thinner one (the default's width), ratio 6 at the default's
+#: coverage.
 BOXES = (
     Box("r8_W200", 8.0, 200.0),
     Box("r4_W138", 4.0, 138.0),
-    Box("r4_W100", 4.0, 100.0),
     Box("r4_W200", 4.0, 200.0),
     Box("r6_W169", 6.0, 169.0),
 )
