@@ -184,3 +184,24 @@ def test_within_run_errors_predict_the_spread_between_independent_runs():
         spread = float(np.std(values[key], ddof=1))
         predicted = float(np.mean(errors[key]))
         assert 0.6 < predicted / spread < 1.6, (key, predicted, spread)
+
+
+def test_onset_with_a_noise_floor_lands_on_the_boundary():
+    """A measured amplitude never falls to 0 on a finite system: with ``A^2 = 2
+    (0.8 - g) + 0.12^2`` (a floor like the default system's), the fit without the
+    floor puts gamma* far into the homogeneous range, the fit minus the floor
+    measured on the homogeneous side recovers 0.8."""
+    rng = np.random.default_rng(3)
+    rows = []
+    for g in (0.6, 0.65, 0.7, 0.75, 0.85, 0.9):
+        for r in range(6):
+            a2 = 2.0 * max(0.8 - g, 0.0) * 0.05 + 0.12 ** 2
+            rows.append({"gamma": g, "seed": r,
+                         "regime": "periodic" if g < 0.8 else "homogeneous",
+                         "oscillation_small": math.sqrt(a2) * (1 + 0.02 * rng.standard_normal())})
+    raw = oscillation_onset(rows, "gamma", "small", subtract_floor=False, resamples=300)
+    fixed = oscillation_onset(rows, "gamma", "small", resamples=300)
+    assert raw["estimate"] > 0.95
+    assert fixed["estimate"] == pytest.approx(0.8, abs=0.02)
+    lo, hi = fixed["ci95"]
+    assert lo <= 0.8 <= hi

@@ -77,7 +77,7 @@ def summarize(rows: Sequence[Mapping[str, Any]], parameter: str) -> list[dict[st
 
 def oscillation_onset(rows: Sequence[Mapping[str, Any]], parameter: str, species: str, *,
                       points: int = 3, resamples: int = 2000,
-                      seed: int = 0) -> dict[str, Any]:
+                      seed: int = 0, subtract_floor: bool = True) -> dict[str, Any]:
     """``gamma*`` from the squared oscillation amplitude (see the module docstring).
 
     Parameters
@@ -92,6 +92,12 @@ def oscillation_onset(rows: Sequence[Mapping[str, Any]], parameter: str, species
         Periodic values nearest the onset used in the fit (at least 2).
     resamples : int
         Bootstrap resamples for the confidence interval.
+    subtract_floor : bool
+        Subtract the noise floor first: the mean squared amplitude at the
+        homogeneous value nearest the boundary (the amplitude measured on a
+        finite system never falls to 0: on the default system it is about 0.12
+        for the small discs where nothing oscillates, which put the extrapolated
+        ``gamma*`` at 1.2, far into the homogeneous range, without it).
 
     Returns
     -------
@@ -123,16 +129,27 @@ def oscillation_onset(rows: Sequence[Mapping[str, Any]], parameter: str, species
     if len(samples) < 2:
         return {"estimate": None, "ci95": None, "method": method,
                 "reason": f"{column} is missing at the periodic values"}
+    # the noise floor: what the amplitude measures where nothing oscillates (the
+    # finite-N fluctuations), at the homogeneous value nearest the boundary
+    nearest = min(homogeneous, key=lambda v: abs(v - chosen[0]))
+    floor_samples = [x * x for x in (_number(r.get(column)) for r in rows
+                                     if float(r[parameter]) == nearest) if x is not None]
+    if not subtract_floor:
+        floor_samples = []
+    if floor_samples:
+        method += (f", minus the noise floor (the mean {column}^2 at the homogeneous "
+                   f"{parameter} = {nearest:g})")
 
-    def root(means: Mapping[float, float]) -> float | None:
+    def root(means: Mapping[float, float], floor: float = 0.0) -> float | None:
         x = np.array(list(means))
-        y = np.array([means[v] for v in means])
+        y = np.array([means[v] for v in means]) - floor
         slope, intercept = np.polyfit(x, y, 1)
         if slope * side >= 0:  # the square must fall towards the homogeneous side
             return None
         return float(-intercept / slope)
 
-    estimate = root({v: float(np.mean(s)) for v, s in samples.items()})
+    floor = float(np.mean(floor_samples)) if floor_samples else 0.0
+    estimate = root({v: float(np.mean(s)) for v, s in samples.items()}, floor)
     if estimate is None:
         return {"estimate": None, "ci95": None, "method": method, "values": sorted(samples),
                 "reason": f"{column}^2 does not fall towards the homogeneous side"}
@@ -142,7 +159,9 @@ def oscillation_onset(rows: Sequence[Mapping[str, Any]], parameter: str, species
         roots = []
         for _ in range(resamples):
             means = {v: float(np.mean(rng.choice(s, size=len(s)))) for v, s in samples.items()}
-            r = root(means)
+            f = (float(np.mean(rng.choice(floor_samples, size=len(floor_samples))))
+                 if floor_samples else 0.0)
+            r = root(means, f)
             if r is not None:
                 roots.append(r)
         if len(roots) >= 0.9 * resamples:
@@ -164,7 +183,8 @@ def freezing_point(rows: Sequence[Mapping[str, Any]], parameter: str, *,
     falls through 1/2 between the highest value with ``p >= 1/2`` and the next one
     up, by linear interpolation (a replica-counting estimate: it needs no model of
     the transition).  The 95 % interval resamples the replicas at each value with
-    replacement (bootstrap), ``resamples`` times.
+    replacement (bootstrap), ``resamples`` times, and where every replica on
+    either side agrees it spans the two bracketing values (the grid's resolution).
 
     Returns ``estimate``, ``ci95``, ``fractions`` (value -> ``p`` and replica count)
     and ``method``; or ``estimate`` ``None`` with ``reason`` when the sweep holds no
@@ -210,4 +230,12 @@ def freezing_point(rows: Sequence[Mapping[str, Any]], parameter: str, *,
     ci = None
     if len(roots) >= 0.9 * resamples and any(len(g) >= 2 for g in groups.values()):
         ci = [float(np.percentile(roots, 2.5)), float(np.percentile(roots, 97.5))]
+        # the grid's resolution: where every replica agrees on either side, the
+        # bootstrap cannot move the crossing, which lies anywhere between the two
+        # values that bracket it
+        frozen = [v for v in values if fractions[v]["frozen"] >= 0.5]
+        low = max(frozen)
+        high = min(v for v in values if v > low)
+        ci = [min(ci[0], low), max(ci[1], high)] if (
+            fractions[low]["frozen"] == 1.0 and fractions[high]["frozen"] == 0.0) else ci
     return {"estimate": estimate, "ci95": ci, "fractions": fractions, "method": method}
