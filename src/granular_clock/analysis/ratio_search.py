@@ -61,6 +61,9 @@ GAMMAS = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
 #: into ``<name>_hi``: a sweep folder holds one sweep).
 HIGH_GAMMAS = (1.4, 2.0, 3.0)
 HIGH_BOXES = ("r4_W138", "r6_W169", "r4_W200")
+#: Between 1 and 1.4 for the ratio-4 box at the default's coverage, where it goes
+#: from one cluster to homogeneous (into ``<name>_mid``).
+MID_GAMMAS = {"r4_W138": (1.1, 1.2, 1.3)}
 
 
 def run_search(out_dir: str | Path, *, boxes: Sequence[Box] = BOXES,
@@ -85,6 +88,8 @@ def run_search(out_dir: str | Path, *, boxes: Sequence[Box] = BOXES,
         passes = [(box.name, gammas)]
         if box.name in high_boxes and high_gammas:
             passes.append((f"{box.name}_hi", high_gammas))
+        if box.name in MID_GAMMAS and high_gammas:
+            passes.append((f"{box.name}_mid", MID_GAMMAS[box.name]))
         for folder, values_of_pass in passes:
             values = [float(g) for g in values_of_pass for _ in range(seeds)]
             sweep = run_sweep(config, "gamma", values, out_dir=out / folder,
@@ -103,7 +108,7 @@ def read_search(out_dir: str | Path, boxes: Sequence[Box] = BOXES
     results = []
     for box in boxes:
         rows = []
-        for folder in (box.name, f"{box.name}_hi"):
+        for folder in (box.name, f"{box.name}_mid", f"{box.name}_hi"):
             path = Path(out_dir) / folder / "sweep.json"
             if path.is_file():
                 rows += list(json.loads(path.read_text())["rows"])
