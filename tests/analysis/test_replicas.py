@@ -162,15 +162,17 @@ def test_within_run_errors_predict_the_spread_between_independent_runs():
     (period 200 wandering by 20 % a cycle, 40 cycles each), the mean of the
     within-run standard errors matches the standard deviation of the run values
     within the scatter of 24 runs (a standard deviation from 24 values is known to
-    about 15 %; a factor 0.6-1.6 allowed).  (The phase lag's block errors came out
-    at half the spread, so they are not reported; blocks cut anywhere, not at whole
-    cycles, gave the asymmetry amplitude three times its spread.)"""
+    about 15 %; a factor 0.6-1.6 allowed).  The phase lag's error is that of its
+    cycle-by-cycle values, set against the spread of the cross-spectral lag that
+    ``analyze`` reports.  (Shown to matter: the cross-spectral lag on blocks of the
+    record gave half the spread; blocks cut anywhere, not at whole cycles, gave the
+    asymmetry amplitude three times its spread.)"""
     from granular_clock.analysis.summary import analyze_signal
     from granular_clock.analysis.synthetic import clock_signal
 
     t = np.arange(0.0, 8000.0, 2.0)
     values: dict[str, list[float]] = {"mean_cycle_period": [], "oscillation_amplitude": [],
-                                      "asymmetry_amplitude": []}
+                                      "asymmetry_amplitude": [], "phase_lag_cycles": []}
     errors: dict[str, list[float]] = {k: [] for k in values}
     for k in range(24):
         out = analyze_signal(t, clock_signal(t, period=200.0, seed=100 + k), t_min=0.0)
@@ -178,8 +180,10 @@ def test_within_run_errors_predict_the_spread_between_independent_runs():
         values["mean_cycle_period"].append(out["period_spread"]["small"]["mean_cycle_period"])
         values["oscillation_amplitude"].append(out["oscillation_amplitude"]["small"])
         values["asymmetry_amplitude"].append(out["asymmetry_amplitude"]["small"])
+        values["phase_lag_cycles"].append(out["phase_lag"]["big"]["cycles"])
         for key in ("mean_cycle_period", "oscillation_amplitude", "asymmetry_amplitude"):
             errors[key].append(se["small"][key])
+        errors["phase_lag_cycles"].append(se["big"]["phase_lag_cycles"])
     for key in values:
         spread = float(np.std(values[key], ddof=1))
         predicted = float(np.mean(errors[key]))

@@ -84,3 +84,21 @@ def time_block_error(t: ArrayLike, period: float,
     if values.size < MIN_BLOCKS:
         return None
     return float(np.std(values, ddof=1) / math.sqrt(values.size))
+
+
+def per_cycle_lags(reference_crossings: ArrayLike, crossings: ArrayLike) -> NDArray[np.float64]:
+    """Lag of a signal behind a reference, cycle by cycle, in cycles in ``(-1/2,
+    1/2]``: for each reference cycle ``[c_k, c_(k+1))``, the first up-crossing ``b``
+    of the signal at or after ``c_k``, ``(b - c_k) / (c_(k+1) - c_k)`` wrapped.  Its
+    mean is the phase lag's cycle-by-cycle estimate; its block error the phase
+    lag's within-run error."""
+    c = np.asarray(reference_crossings, dtype=np.float64)
+    b = np.asarray(crossings, dtype=np.float64)
+    out = []
+    for k in range(c.size - 1):
+        j = int(np.searchsorted(b, c[k], side="left"))
+        if j >= b.size:
+            break
+        v = (b[j] - c[k]) / (c[k + 1] - c[k])
+        out.append((v + 0.5) % 1.0 - 0.5)
+    return np.array(out, dtype=np.float64)

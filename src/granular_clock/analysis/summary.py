@@ -310,10 +310,11 @@ def _within_run_errors(ts: np.ndarray, xs: np.ndarray, names: Sequence[str], spe
     """Standard errors from blocks of one run (:mod:`granular_clock.analysis.blocks`):
     of the mean cycle period and the oscillation amplitude from blocks of cycles,
     of the asymmetry amplitude from blocks of whole cycles (time blocks without
-    cycles); ``None`` where there are too few blocks.  The phase lag gets none: on
-    synthetic clocks its block errors came out half the spread between independent
-    runs (``tests/analysis/test_replicas.py``), so its error comes from replicas."""
-    from granular_clock.analysis.blocks import block_error, time_block_error
+    cycles), of the phase lag from blocks of its cycle-by-cycle values
+    (:func:`~granular_clock.analysis.blocks.per_cycle_lags`); ``None`` where there
+    are too few blocks.  (The cross-spectral lag computed on blocks of the record
+    gave half the spread between independent runs: not used.)"""
+    from granular_clock.analysis.blocks import block_error, per_cycle_lags, time_block_error
 
     out: dict[str, Any] = {}
     period0 = spectra[0].peak_period if names[0] not in unresolved else math.nan
@@ -330,6 +331,11 @@ def _within_run_errors(ts: np.ndarray, xs: np.ndarray, names: Sequence[str], spe
             "asymmetry_amplitude": time_block_error(
                 ts, period if math.isfinite(period) else period0, asymmetry, c.crossing_times),
         }
+        if s > 0 and cycles[0].count and c.count:
+            # the cycle-by-cycle lag behind the reference species (its mean agrees
+            # with the cross-spectral lag; its block error is the lag's error)
+            entry["phase_lag_cycles"] = block_error(
+                per_cycle_lags(cycles[0].crossing_times, c.crossing_times))
         out[name] = {k: _number(v) if v is not None else None for k, v in entry.items()}
     return out
 
