@@ -57,10 +57,10 @@ BOXES = (
 )
 #: The ``gamma`` values of each sweep.
 GAMMAS = (0.3, 0.4, 0.5, 0.6, 0.8, 1.0)
-#: Higher ``gamma`` for the boxes still clustered at 1.0 (a second sweep of each
+#: Higher ``gamma`` for the box still clustered at 1.0 (a second sweep of it
 #: into ``<name>_hi``: a sweep folder holds one sweep).
 HIGH_GAMMAS = (1.4, 2.0, 3.0)
-HIGH_BOXES = ("r4_W138", "r6_W169", "r4_W200")
+HIGH_BOXES = ("r4_W138",)
 #: Between 1 and 1.4 for the ratio-4 box at the default's coverage, where it goes
 #: from one cluster to homogeneous (into ``<name>_mid``).
 MID_GAMMAS = {"r4_W138": (1.1, 1.2, 1.3)}
