@@ -110,8 +110,8 @@ def read_search(out_dir: str | Path, boxes: Sequence[Box] = BOXES
         rows = []
         for folder in (box.name, f"{box.name}_mid", f"{box.name}_hi"):
             path = Path(out_dir) / folder / "sweep.json"
-            if path.is_file():
-                rows += list(json.loads(path.read_text())["rows"])
+            if path.is_file():  # (a point not run yet is a null row)
+                rows += [r for r in json.loads(path.read_text())["rows"] if r]
         if rows:
             results.append((box, rows))
     return results
