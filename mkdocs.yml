@@ -13,6 +13,7 @@ nav:
       - The empirical model: model.md
       - Signal analysis: analysis.md
       - Escape rates and the fitted model: rates.md
+      - The clock at size ratios 4 and 6: ratio.md
       - Sweeps: sweeps.md
       - Figures: figures.md
       - Installing and versions: install.md
