@@ -47,15 +47,29 @@ if missing is not None:
     pytest.skip(f"live view browser tests skipped: {missing}", allow_module_level=True)
 
 
+def _default_signals() -> None:
+    # the child starts as from a shell: an ignored SIGINT or SIGTERM in the test
+    # process (ignored signals survive exec) would make Ctrl-C and terminate() no-ops
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+
+
 def _start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, str]:
+    # stderr to a file, not a pipe: a pipe nobody reads blocks the child once full
+    err = open(tmp_path / "stderr.txt", "w")  # noqa: SIM115 - the child holds it
     proc = subprocess.Popen([sys.executable, "-m", "granular_clock.cli", *args],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=err, text=True,
+                            preexec_fn=_default_signals)
+    err.close()
     line = proc.stdout.readline()
     if "http://" not in line:
         proc.kill()
-        raise AssertionError(f"no address printed: {line!r} {proc.stderr.read()}")
+        raise AssertionError(f"no address printed: {line!r} {_stderr(tmp_path)}")
     return proc, line.split()[2]
+
+
+def _stderr(tmp_path: Path) -> str:
+    return (tmp_path / "stderr.txt").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -194,7 +208,7 @@ def test_ctrl_c_stops_the_server_and_leaves_the_run_file_complete(tmp_path):
     with urllib.request.urlopen(url + "stream", timeout=30) as stream:
         _first_frame(stream)
     proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=120) == 0, proc.stderr.read()
+    assert proc.wait(timeout=120) == 0, _stderr(tmp_path)
     run = read_run(tmp_path / "stop.h5")
     assert run.complete and run.attrs["stopped_by"] == "request"
     assert run.n_samples > 0
