@@ -526,9 +526,6 @@ def reproduce(
     if reused:
         log(f"{len(reused)} complete run files reused")
     runs = reused + (_run_tasks(tasks, plan.workers, log, progress) if tasks else [])
-    values_first_seed: dict[float, int] = {}
-    for value, seed in zip(values, seeds, strict=True):
-        values_first_seed.setdefault(value, seed)
     timings["simulations"] = time.perf_counter() - started
 
     # the sweep's table: every point is complete now, so run_sweep reads them back and
@@ -656,10 +653,11 @@ def reproduce(
             write_comparison,
         )
 
-        rows, skipped = [], []
+        rows, skipped, done = [], [], set()
         for value, seed in zip(values, seeds, strict=True):
-            if seed != values_first_seed[value]:
-                continue  # one replica a gamma
+            if value in done:
+                continue  # one replica a gamma: the first
+            done.add(value)
             path = sweep_dir / point_filename("gamma", value, seed)
             try:
                 rows.append(compare_run(path, bootstrap=plan.rates_bootstrap))

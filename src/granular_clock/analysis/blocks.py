@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 #: Consecutive cycles a block (for the mean cycle period and amplitude).
 CYCLES_A_BLOCK = 3
-#: Shortest time block, in spectral periods (asymmetry amplitude, phase lag).
+#: Shortest time block, in spectral periods (the asymmetry amplitude without cycles).
 PERIODS_A_BLOCK = 3.0
 #: Fewest blocks that give an error.
 MIN_BLOCKS = 4
@@ -94,11 +94,9 @@ def per_cycle_lags(reference_crossings: ArrayLike, crossings: ArrayLike) -> NDAr
     lag's within-run error."""
     c = np.asarray(reference_crossings, dtype=np.float64)
     b = np.asarray(crossings, dtype=np.float64)
-    out = []
-    for k in range(c.size - 1):
-        j = int(np.searchsorted(b, c[k], side="left"))
-        if j >= b.size:
-            break
-        v = (b[j] - c[k]) / (c[k + 1] - c[k])
-        out.append((v + 0.5) % 1.0 - 0.5)
-    return np.array(out, dtype=np.float64)
+    if c.size < 2:
+        return np.zeros(0)
+    j = np.searchsorted(b, c[:-1], side="left")
+    kept = j < b.size  # (the reference cycles after the signal's last up-crossing)
+    v = (b[j[kept]] - c[:-1][kept]) / np.diff(c)[kept]
+    return (v + 0.5) % 1.0 - 0.5

@@ -95,12 +95,13 @@ def compare_run(path: str | Path, *, t_min: float | None = None, bootstrap: int 
                 blocks: int = 10, seed: int = 0) -> dict[str, Any]:
     """One run: its fit, the fitted model's prediction and the simulation's own
     regime, period and phase lag (a JSON-able dict)."""
-    from granular_clock.analysis.flux_cli import measure
+    from granular_clock.analysis.flux_cli import measure_runs
+    from granular_clock.analysis.fluxes import load_run
     from granular_clock.analysis.runs import analyze
-    from granular_clock.io import read_run
 
-    run = read_run(path, load_snapshots=False)
-    out = measure([str(path)], t_min=t_min, bootstrap=bootstrap, blocks=blocks, seed=seed)
+    run, crossings = load_run(path)  # (the file read once for both)
+    out = measure_runs([(str(path), run, crossings)], t_min=t_min, bootstrap=bootstrap,
+                       blocks=blocks, seed=seed)
     fit = out["fit"]
     sim = analyze(run, t_min=t_min)
     names = run.species_names

@@ -71,13 +71,23 @@ def measure(paths: list[str], *, t_min: float | None = None, bins: int = 8,
     """What ``granular-clock fluxes`` prints, as a dict (``table``: the
     :class:`~granular_clock.analysis.fluxes.RateTable`, ``fit``: the
     :class:`~granular_clock.analysis.fluxes.ModelFit`, ``data``)."""
+    from granular_clock.analysis.fluxes import load_run
+
+    return measure_runs([(str(path), *load_run(path)) for path in paths], t_min=t_min,
+                        bins=bins, sigma_bins=sigma_bins, blocks=blocks, bootstrap=bootstrap,
+                        segregation=segregation, seed=seed)
+
+
+def measure_runs(loaded: list[tuple[str, Any, Any]], *, t_min: float | None = None,
+                 bins: int = 8, sigma_bins: int = 1, blocks: int = 10, bootstrap: int = 100,
+                 segregation: bool = True, seed: int = 0) -> dict[str, Any]:
+    """:func:`measure` of runs already read: ``(path, RunData, crossings)`` each
+    (:func:`~granular_clock.analysis.fluxes.load_run`)."""
     from granular_clock.analysis.fluxes import escape_rates, fit_model, join, run_escape_data
     from granular_clock.errors import UserInputError
-    from granular_clock.io import read_run
 
     datas = []
-    for k, path in enumerate(paths):
-        run = read_run(path, load_snapshots=False)
+    for k, (path, run, crossings) in enumerate(loaded):
         t = run.timeseries["t"]
         if len(t) < 3:
             raise UserInputError(f"{path}: only {len(t)} samples: too short to measure rates")
@@ -85,7 +95,8 @@ def measure(paths: list[str], *, t_min: float | None = None, bins: int = 8,
         if start >= float(t[-1]):
             raise UserInputError(f"{path}: --t-min {start:g} is not before the end of the "
                                  f"run (t = {float(t[-1]):g})")
-        datas.append(run_escape_data(path, t_min=start, blocks=blocks, index=k))
+        datas.append(run_escape_data(run, t_min=start, blocks=blocks, index=k,
+                                     crossings=crossings))
     data = join(datas)
     table = escape_rates(data, bins=bins, sigma_bins=sigma_bins)
     fit = fit_model(data, segregation=segregation, bootstrap=bootstrap, seed=seed)

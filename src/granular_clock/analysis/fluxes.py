@@ -50,7 +50,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from granular_clock.errors import UserInputError
-from granular_clock.md.crossings import concat_records
+from granular_clock.md.crossings import concat_records, cumulative_counts
 
 #: Error of a rate estimated from zero escapes: the one-sided 68 % upper bound of a
 #: Poisson mean given no event, ``-ln(0.32) = 1.14``, rounded up.
@@ -164,11 +164,7 @@ def timeline(t: NDArray[np.float64], occupancy: NDArray[np.float64],
     order = np.argsort(points, kind="stable")
     points, is_crossing = points[order], is_crossing[order]
     # counts after each crossing, carried to every breakpoint
-    delta = np.zeros((xt.size + 1, n_species, n_comp), dtype=np.int64)
-    k = np.arange(1, xt.size + 1)
-    np.add.at(delta, (k, xs, xf), -1)
-    np.add.at(delta, (k, xs, xto), 1)
-    cumulative = np.cumsum(delta, axis=0) + start[None]
+    cumulative = cumulative_counts(start, {"species": xs, "from": xf, "to": xto})
     crossings_made = np.cumsum(is_crossing)  # crossings at or before each point
     # interval j: [points[j], points[j+1])
     lo, hi = points[:-1], points[1:]
@@ -246,24 +242,36 @@ def join(datas: list[EscapeData]) -> EscapeData:
     )
 
 
-def run_escape_data(run: Any, *, t_min: float = 0.0, blocks: int = 10,
-                    index: int = 0) -> EscapeData:
-    """:class:`EscapeData` of a run (a :class:`~granular_clock.md.run.RunResult`,
-    :class:`~granular_clock.io.runfile.RunData` or a run file's path)."""
+def load_run(path: Any) -> tuple[Any, dict[str, NDArray[Any]]]:
+    """A run file read once for the escape rates: its
+    :class:`~granular_clock.io.runfile.RunData` (no snapshots) and crossing record;
+    a file without a record is refused with one line."""
     from pathlib import Path
 
-    crossings = getattr(run, "crossings", None)
-    if isinstance(run, str | Path):
-        from granular_clock.io import read_run
-        from granular_clock.io.crossings import read_crossings
+    from granular_clock.io import read_run
+    from granular_clock.io.crossings import read_crossings
 
-        path = Path(run)
-        crossings = read_crossings(path)
-        run = read_run(path, load_snapshots=False)
-        if crossings is None:
-            raise UserInputError(
-                f"{str(path)!r} has no crossing record (written before the record existed): "
-                "run it again to measure escape rates")
+    path = Path(path)
+    crossings = read_crossings(path)
+    if crossings is None:
+        raise UserInputError(
+            f"{str(path)!r} has no crossing record (written before the record existed): "
+            "run it again to measure escape rates")
+    return read_run(path, load_snapshots=False), crossings
+
+
+def run_escape_data(run: Any, *, t_min: float = 0.0, blocks: int = 10,
+                    index: int = 0,
+                    crossings: dict[str, NDArray[Any]] | None = None) -> EscapeData:
+    """:class:`EscapeData` of a run (a :class:`~granular_clock.md.run.RunResult`,
+    :class:`~granular_clock.io.runfile.RunData` with its ``crossings`` given, or a
+    run file's path)."""
+    from pathlib import Path
+
+    if isinstance(run, str | Path):
+        run, crossings = load_run(run)
+    elif crossings is None:
+        crossings = getattr(run, "crossings", None)
     if crossings is None:
         raise UserInputError("this run has no crossing record")
     ts = run.timeseries

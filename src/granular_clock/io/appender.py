@@ -157,7 +157,9 @@ def _crc(arrays: Mapping[str, np.ndarray]) -> int:
 
 
 def _commit_crc(fields: np.ndarray) -> int:
-    return zlib.crc32(np.ascontiguousarray(fields[: _C["commit_crc"]]).tobytes())
+    """CRC-32 of a commit record's fields before its last, ``commit_crc`` (the last
+    field of every layout, with ``n_crossings`` or without)."""
+    return zlib.crc32(np.ascontiguousarray(fields[:-1]).tobytes())
 
 
 def read_commit(f: h5py.File) -> dict[str, int] | None:
@@ -172,7 +174,7 @@ def read_commit(f: h5py.File) -> dict[str, int] | None:
     names = (COMMIT_FIELDS if fields.shape == (len(COMMIT_FIELDS),)
              else COMMIT_FIELDS_BEFORE_CROSSINGS)
     if (fields.shape != (len(names),)
-            or zlib.crc32(np.ascontiguousarray(fields[:-1]).tobytes()) != int(fields[-1])):
+            or _commit_crc(fields) != int(fields[-1])):
         raise ValueError("its checkpoint commit record is damaged (checksum mismatch)")
     out = {name: int(fields[k]) for k, name in enumerate(names)}
     out.setdefault("n_crossings", 0)

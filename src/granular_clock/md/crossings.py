@@ -106,15 +106,22 @@ def replay_counts(start: np.ndarray, record: dict[str, np.ndarray],
     made (as the sampled occupancy, which puts a centre on a boundary to its
     right: a tie needs a crossing to its left there, once in ~1e16)."""
     times = np.asarray(times, dtype=np.float64)
+    made = np.searchsorted(record["t"], times, side="right")
+    return cumulative_counts(start, record)[made]
+
+
+def cumulative_counts(start: np.ndarray, record: dict[str, np.ndarray]) -> np.ndarray:
+    """The counts ``[S, K]`` after each crossing of the record in its order: int64
+    ``[k + 1, S, K]``, row 0 the counts ``start`` before the first (only
+    ``species``, ``from`` and ``to`` are read)."""
     start = np.asarray(start, dtype=np.int64)
     n_species, n_comp = start.shape
-    delta = np.zeros((len(record["t"]) + 1, n_species, n_comp), dtype=np.int64)
-    k = np.arange(1, len(record["t"]) + 1)
+    rows = len(record["species"])
+    delta = np.zeros((rows + 1, n_species, n_comp), dtype=np.int64)
+    k = np.arange(1, rows + 1)
     np.add.at(delta, (k, record["species"], record["from"]), -1)
     np.add.at(delta, (k, record["species"], record["to"]), 1)
-    cumulative = np.cumsum(delta, axis=0) + start[None]
-    made = np.searchsorted(record["t"], times, side="right")
-    return cumulative[made]
+    return np.cumsum(delta, axis=0) + start[None]
 
 
 def replay_occupancy(start: np.ndarray, record: dict[str, np.ndarray],

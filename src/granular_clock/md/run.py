@@ -729,9 +729,7 @@ class Run:
             if flag is not None:
                 flag.__exit__()
         wall = _time.perf_counter() - started
-        result = self._result(stopped_by, wall, sim.collisions - start_collisions)
-        result.engine_seconds = engine_seconds
-        return result
+        return self._result(stopped_by, wall, sim.collisions - start_collisions, engine_seconds)
 
     def _fire(self, operations: list[Any], t_end: float, wall: float, calls: bool) -> None:
         sim = self.sim
@@ -747,7 +745,8 @@ class Run:
                 op.act(self)
                 trigger.fired(time, collisions, wall)
 
-    def _result(self, stopped_by: str, wall: float, collisions: int) -> RunResult:
+    def _result(self, stopped_by: str, wall: float, collisions: int,
+                engine_seconds: float) -> RunResult:
         sim = self.sim
         if self._writer is not None:
             self._commit(complete=True, stopped_by=stopped_by)
@@ -780,6 +779,7 @@ class Run:
             event_counts=sim.event_counts,
             history=self.history + self.changes,
             crossings=crossings,
+            engine_seconds=engine_seconds,
         )
 
 
