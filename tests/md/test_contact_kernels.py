@@ -162,6 +162,44 @@ def test_corner_event_respects_tau_max_and_round_off_overlap():
     assert corner(0.0, y, 0.0, 0.5, 1.0, 0.0, 0.0, 1.0, 10.0) > 0.5
 
 
+def test_corner_event_height_bound_keeps_contacts_at_the_apex():
+    """The quick rejection by height (centre more than r above or below the corner
+    over the whole abscissa window) must look at the apex: here the flight is more
+    than r below the corner (the lower end of a segment above a window) at both ends
+    of the window and reaches 0.7 r below it at its apex."""
+    corner = python_version(corner_event)
+    # r = 1, g = 1, vx = 1 from x = -3: the window |x| <= 1 is t in [2, 4], the apex
+    # (vy = 3) at t = 3, x = 0; the heights are -1.2 at both ends and -0.7 at the apex
+    x, y, vx, vy, r, g = -3.0, -5.2, 1.0, 3.0, 1.0, 1.0
+
+    def f(t):
+        return (x + vx * t) ** 2 + (y + vy * t - 0.5 * g * t * t) ** 2 - r * r
+
+    expected = first_entry(f, 6.0, n_grid=200001)
+    assert 2.0 < expected < 3.0
+    assert corner(x, y, vx, vy, r, 0.0, 0.0, g, 6.0) == pytest.approx(expected, abs=TOL)
+    # the same flight 0.6 lower misses (apex 1.3 below): no contact, as the scan says
+    lower = y - 0.6
+    assert math.isinf(first_entry(
+        lambda t: (x + vx * t) ** 2 + (lower + vy * t - 0.5 * g * t * t) ** 2 - r * r, 6.0))
+    assert math.isinf(corner(x, lower, vx, vy, r, 0.0, 0.0, g, 6.0))
+
+
+def test_corner_event_grazing_decided_by_the_distance_not_the_height_bound():
+    """A vertical flight at |x - px| = 0.5 rising to within r of the corner above
+    it by 1e-7 touches it; 1e-7 short, it does not (both far inside the height
+    bound's margin, so the quartic decides)."""
+    corner = python_version(corner_event)
+    reach = math.sqrt(1.0 - 0.25)  # |y - py| at contact
+    for d, touches in ((1e-7, True), (-1e-7, False)):
+        apex = -reach + d
+        vy = 2.0  # g = 1: rises vy^2 / 2 = 2 to the apex
+        tau = corner(0.5, apex - 2.0, 0.0, vy, 1.0, 0.0, 0.0, 1.0, 10.0)
+        assert math.isinf(tau) != touches
+        if touches:
+            assert tau == pytest.approx(2.0, abs=1e-3)
+
+
 # -- flat walls ----------------------------------------------------------------------------
 def test_flat_wall_event_matches_brute_force():
     W, H, wall_h = 20.0, 15.0, 7.0

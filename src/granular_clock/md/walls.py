@@ -15,6 +15,10 @@ import numba
 
 INF = math.inf
 
+#: relative margin of the height bound of :func:`corner_event` (the heights' round-off
+#: is ~1e-16 relative; a contact is never rejected by less than this)
+CORNER_MARGIN = 1e-9
+
 # wall codes stored as the partner of a WALL event
 WALL_LEFT = 0
 WALL_RIGHT = 1
@@ -175,6 +179,19 @@ def corner_event(x, y, vx, vy, r, px, py, g, tau_max):
         if hi == INF:
             return INF
     if not lo < hi:
+        return INF
+    # nor where the centre's height stays more than r from the corner's: most
+    # discs whose flight passes the corner's abscissa do so far above or below it,
+    # and the bound costs a few operations where the quartic's search below costs
+    # hundreds (the margin is far above the round-off of the heights)
+    y_lo = b0 + lo * (vy - h * lo)
+    y_hi = b0 + hi * (vy - h * hi)
+    y_min = min(y_lo, y_hi)
+    y_max = max(y_lo, y_hi)
+    if h > 0.0 and lo * g < vy < hi * g:
+        y_max = b0 + 0.5 * vy * vy / g
+    margin = r + CORNER_MARGIN * (1.0 + abs(py))
+    if y_min > margin or y_max < -margin:
         return INF
     c0 = a0 * a0 + b0 * b0 - r * r
     c1 = 2.0 * (a0 * vx + b0 * vy)
