@@ -35,7 +35,8 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 
 
-def _child(n_discs: int, warm: int, folder: Path, ready: Path) -> None:
+def _child(n_discs: int, warm: int, folder: Path, ready: Path, box: str = "default",
+           initial: str = "segregated") -> None:
     """Run in the profiled process: compile, dump the code map, then simulate until
     killed."""
     sys.path.insert(0, str(HERE))
@@ -44,7 +45,7 @@ def _child(n_discs: int, warm: int, folder: Path, ready: Path) -> None:
     from granular_clock.md import engine
     from granular_clock.md.simulation import Simulation
 
-    sim = Simulation(system(n_discs, 10**6))
+    sim = Simulation(system(n_discs, 10**6, box, initial))
     sim.advance(1e12, max_collisions=warm)
     lines = []
     for cres in engine.run_events.overloads.values():
@@ -96,6 +97,10 @@ def main() -> None:
     parser.add_argument("--discs", type=int, default=600, help="600, 6000 or 60000 (600)")
     parser.add_argument("--warm", type=float, default=2e6, help="collisions before sampling")
     parser.add_argument("--seconds", type=float, default=8.0, help="sampling time (8)")
+    parser.add_argument("--box", choices=["default", "five-windows"], default="default",
+                        help="the box, as engine.py's --box (default)")
+    parser.add_argument("--initial", choices=["segregated", "random"], default="segregated",
+                        help="initial state, as engine.py's --initial (segregated)")
     parser.add_argument("--listing", metavar="PATH",
                         help="write the whole annotated disassembly of the loop to PATH")
     parser.add_argument("--annotate", type=float, default=0.0, metavar="PERCENT",
@@ -110,7 +115,7 @@ def main() -> None:
         env = dict(os.environ, NUMBA_CACHE_DIR=str(folder / "cache"))  # fresh compile
         code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import profile_engine as p; "
                 f"p._child({args.discs}, {int(args.warm)}, __import__('pathlib').Path({tmp!r}), "
-                f"__import__('pathlib').Path({str(ready)!r}))")
+                f"__import__('pathlib').Path({str(ready)!r}), {args.box!r}, {args.initial!r})")
         child = subprocess.Popen([sys.executable, "-c", code], env=env)
         try:
             while not ready.exists():

@@ -19,10 +19,17 @@ so ``|h''| <= g + a w^2`` and ``h''`` changes sign only where
    and flies out over the top).
 2. A window is cut at the inflection times into pieces where ``h''`` has one
    sign, so ``h'`` is monotone: at most one critical point of ``h`` a piece,
-   bracketed by the signs of ``h'`` at its ends and found by bisection.
+   bracketed by the signs of ``h'`` at its ends.
 3. On each monotone piece a change of sign of ``h`` from ``+`` to ``-``
-   brackets the contact, refined by bisection to the last representable time
-   with ``h > 0`` (the disc never starts a flight inside the plate).
+   brackets the contact, narrowed to the last representable time with ``h > 0``
+   (the disc never starts a flight inside the plate).
+
+Both brackets are narrowed to adjacent floats by regula falsi with the Illinois
+rule (the chord's zero, the value kept at an end halved when that end survives
+twice; the midpoint when the chord's zero is not strictly inside): about 15
+evaluations of the gap a contact where bisection took about 50, the same
+guarantee (the returned time has ``h > 0`` as evaluated, the next float
+``h <= 0``), a plate run at 1.85 times the speed (``benchmarks/README.md``).
 
 Pieces are visited in time order and the first contact wins, so grazing
 flights (a minimum of ``h`` just above or just below 0) are decided by the sign
@@ -68,30 +75,65 @@ def _dgap(vy, g, a, w, t, tau):
 @numba.njit(cache=True, _nrt=False)
 def _critical(vy, g, a, w, t, lo, hi, d_lo):
     """The root of ``h'`` on ``[lo, hi]`` (``h'`` monotone, of sign ``d_lo`` at
-    ``lo`` and the other at ``hi``), by bisection."""
+    ``lo`` and the other at ``hi``), bracketed to adjacent floats: the midpoint of
+    the last bracket."""
+    # (h' times the sign at lo: > 0 at lo, <= 0 at hi)
+    sign = 1.0 if d_lo > 0.0 else -1.0
+    f_lo = sign * d_lo
+    f_hi = sign * _dgap(vy, g, a, w, t, hi)
+    last = 0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
-        if (_dgap(vy, g, a, w, t, mid) > 0.0) == (d_lo > 0.0):
-            lo = mid
+        c = _falsi(lo, hi, f_lo, f_hi, mid)
+        f_c = sign * _dgap(vy, g, a, w, t, c)
+        if f_c > 0.0:
+            lo = c
+            f_lo = f_c
+            f_hi = f_hi * 0.5 if last == 1 else f_hi
+            last = 1
         else:
-            hi = mid
+            hi = c
+            f_hi = f_c
+            f_lo = f_lo * 0.5 if last == -1 else f_lo
+            last = -1
     return 0.5 * (lo + hi)
+
+
+@numba.njit(cache=True, _nrt=False)
+def _falsi(lo, hi, f_lo, f_hi, mid):
+    """The next point of the search for the sign change of ``f`` on ``[lo, hi]``
+    (``f_lo > 0 >= f_hi``): where the chord crosses zero, or the midpoint if that
+    is not strictly inside (the bracket is then a few floats wide)."""
+    c = lo + (hi - lo) * (f_lo / (f_lo - f_hi))
+    return c if lo < c < hi else mid
 
 
 @numba.njit(cache=True, _nrt=False)
 def _entry(y0, vy, g, a, w, t, lo, hi):
     """Last ``tau`` in ``[lo, hi]`` with ``h > 0``, for ``h(lo) > 0 >= h(hi)`` and
-    ``h`` monotone on the interval."""
+    ``h`` monotone on the interval: the bracket is narrowed to adjacent floats and
+    its lower end returned."""
+    f_lo = _gap(y0, vy, g, a, w, t, lo)
+    f_hi = _gap(y0, vy, g, a, w, t, hi)
+    last = 0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
-        if _gap(y0, vy, g, a, w, t, mid) > 0.0:
-            lo = mid
+        c = _falsi(lo, hi, f_lo, f_hi, mid)
+        f_c = _gap(y0, vy, g, a, w, t, c)
+        if f_c > 0.0:
+            lo = c
+            f_lo = f_c
+            f_hi = f_hi * 0.5 if last == 1 else f_hi
+            last = 1
         else:
-            hi = mid
+            hi = c
+            f_hi = f_c
+            f_lo = f_lo * 0.5 if last == -1 else f_lo
+            last = -1
     return lo
 
 
