@@ -130,6 +130,10 @@ from granular_clock.md.walls import (
 
 INF = math.inf
 
+#: how far (in cells) a disc's centre is taken to stray from its base cell by
+#: round-off when the corners it can meet are chosen (round-off is ~1e-14 of a cell)
+CELL_MARGIN = 1e-6
+
 NONE = 0
 PAIR = 1
 WALL = 2
@@ -281,10 +285,19 @@ def predict(i, t, old_cx, old_cy, fd, idd, heads, fp, grid, scratch, plate):
         if xi - reach > fp[col + COL_LO] and xi + reach < fp[col + COL_HI]:
             k_first = int(fp[col + COL_CORNER_FIRST])
             k_end = int(fp[col + COL_CORNER_END])
+    # Until ``best`` (no later than its crossing) the centre stays in its base cell's
+    # row (or below it in the bottom row, over a plate below y = 0: corners are all
+    # above y = 0), so only a corner within ``ri`` of the row can be met: the others
+    # are skipped without a call (most corners of a windowed wall are far above or
+    # below a disc near it)
+    c0 = fp[P_C0]
+    y_lo = cyi * c0 - ri - CELL_MARGIN * c0
+    y_hi = (cyi + 1) * c0 + ri + CELL_MARGIN * c0
     for k in range(k_first, k_end):
         px = fp[base + 2 * k]
-        if abs(xi - px) < ri + (abs(vxi) * best if best < INF else INF):
-            tau = corner_event(xi, yi, vxi, vyi, ri, px, fp[base + 2 * k + 1], g, best)
+        py = fp[base + 2 * k + 1]
+        if abs(xi - px) < ri + (abs(vxi) * best if best < INF else INF) and y_lo < py < y_hi:
+            tau = corner_event(xi, yi, vxi, vyi, ri, px, py, g, best)
             if tau < best:
                 best = tau
                 kind = CORNER
