@@ -75,55 +75,43 @@ def _dgap(vy, g, a, w, t, tau):
 @numba.njit(cache=True, _nrt=False)
 def _critical(vy, g, a, w, t, lo, hi, d_lo):
     """The root of ``h'`` on ``[lo, hi]`` (``h'`` monotone, of sign ``d_lo`` at
-    ``lo`` and the other at ``hi``), bracketed to adjacent floats: the midpoint of
-    the last bracket."""
-    # (h' times the sign at lo: > 0 at lo, <= 0 at hi)
-    sign = 1.0 if d_lo > 0.0 else -1.0
-    f_lo = sign * d_lo
+    ``lo`` and the other at ``hi``): the midpoint of the bracket narrowed to
+    adjacent floats."""
+    sign = 1.0 if d_lo > 0.0 else -1.0  # (sign h' is > 0 at lo, <= 0 at hi)
     f_hi = sign * _dgap(vy, g, a, w, t, hi)
-    last = 0
-    for _ in range(200):
-        mid = 0.5 * (lo + hi)
-        if mid <= lo or mid >= hi:
-            break
-        c = _falsi(lo, hi, f_lo, f_hi, mid)
-        f_c = sign * _dgap(vy, g, a, w, t, c)
-        if f_c > 0.0:
-            lo = c
-            f_lo = f_c
-            f_hi = f_hi * 0.5 if last == 1 else f_hi
-            last = 1
-        else:
-            hi = c
-            f_hi = f_c
-            f_lo = f_lo * 0.5 if last == -1 else f_lo
-            last = -1
+    lo, hi = _narrow(0.0, vy, g, a, w, t, lo, hi, sign * d_lo, f_hi, sign, True)
     return 0.5 * (lo + hi)
-
-
-@numba.njit(cache=True, _nrt=False)
-def _falsi(lo, hi, f_lo, f_hi, mid):
-    """The next point of the search for the sign change of ``f`` on ``[lo, hi]``
-    (``f_lo > 0 >= f_hi``): where the chord crosses zero, or the midpoint if that
-    is not strictly inside (the bracket is then a few floats wide)."""
-    c = lo + (hi - lo) * (f_lo / (f_lo - f_hi))
-    return c if lo < c < hi else mid
 
 
 @numba.njit(cache=True, _nrt=False)
 def _entry(y0, vy, g, a, w, t, lo, hi):
     """Last ``tau`` in ``[lo, hi]`` with ``h > 0``, for ``h(lo) > 0 >= h(hi)`` and
-    ``h`` monotone on the interval: the bracket is narrowed to adjacent floats and
-    its lower end returned."""
+    ``h`` monotone on the interval: the lower end of the bracket narrowed to
+    adjacent floats."""
     f_lo = _gap(y0, vy, g, a, w, t, lo)
     f_hi = _gap(y0, vy, g, a, w, t, hi)
+    return _narrow(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi, 1.0, False)[0]
+
+
+@numba.njit(cache=True, _nrt=False)
+def _narrow(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi, sign, slope):
+    """Narrow the bracket ``[lo, hi]`` of a sign change of ``f`` (``f(lo) = f_lo >
+    0 >= f(hi) = f_hi``) to adjacent floats, by regula falsi with the Illinois rule:
+    the chord's zero (the midpoint if that is not strictly inside), and the value
+    kept at an end halved when that end survives twice.  ``f`` is the gap ``h``,
+    or ``sign h'`` with ``slope``."""
     last = 0
     for _ in range(200):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
-        c = _falsi(lo, hi, f_lo, f_hi, mid)
-        f_c = _gap(y0, vy, g, a, w, t, c)
+        c = lo + (hi - lo) * (f_lo / (f_lo - f_hi))
+        if not lo < c < hi:
+            c = mid
+        if slope:
+            f_c = sign * _dgap(vy, g, a, w, t, c)
+        else:
+            f_c = _gap(y0, vy, g, a, w, t, c)
         if f_c > 0.0:
             lo = c
             f_lo = f_c
@@ -134,7 +122,7 @@ def _entry(y0, vy, g, a, w, t, lo, hi):
             f_hi = f_c
             f_lo = f_lo * 0.5 if last == -1 else f_lo
             last = -1
-    return lo
+    return lo, hi
 
 
 @numba.njit(cache=True, _nrt=False)
