@@ -26,10 +26,14 @@ so ``|h''| <= g + a w^2`` and ``h''`` changes sign only where
 
 Both brackets are narrowed to adjacent floats by regula falsi with the Illinois
 rule (the chord's zero, the value kept at an end halved when that end survives
-twice; the midpoint when the chord's zero is not strictly inside): about 15
-evaluations of the gap a contact where bisection took about 50, the same
-guarantee (the returned time has ``h > 0`` as evaluated, the next float
-``h <= 0``), a plate run at 1.85 times the speed (``benchmarks/README.md``).
+twice; the midpoint when the chord's zero is not strictly inside), and by
+bisection once two chord steps in a row have not halved the bracket (a gap at
+round-off level, where the chord points anywhere): about 20 evaluations of the
+gap a contact on a bed where bisection took about 50, never many more than
+bisection (at most 102 steps against its 100 over 30,000 random brackets, noisy
+ones included), the same guarantee (the returned time has ``h > 0`` as
+evaluated, the next float ``h <= 0``), a plate run at 1.85 times the speed
+(``benchmarks/README.md``).
 
 Pieces are visited in time order and the first contact wins, so grazing
 flights (a minimum of ``h`` just above or just below 0) are decided by the sign
@@ -98,16 +102,22 @@ def _narrow(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi, sign, slope):
     """Narrow the bracket ``[lo, hi]`` of a sign change of ``f`` (``f(lo) = f_lo >
     0 >= f(hi) = f_hi``) to adjacent floats, by regula falsi with the Illinois rule:
     the chord's zero (the midpoint if that is not strictly inside), and the value
-    kept at an end halved when that end survives twice.  ``f`` is the gap ``h``,
-    or ``sign h'`` with ``slope``."""
+    kept at an end halved when that end survives twice; after two chord steps in
+    a row that did not halve the bracket, bisection.  ``f`` is the gap ``h``, or
+    ``sign h'`` with ``slope``."""
     last = 0
-    for _ in range(200):
+    slow = 0  # chord steps in a row that did not halve the bracket
+    for _ in range(400):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
         c = lo + (hi - lo) * (f_lo / (f_lo - f_hi))
-        if not lo < c < hi:
+        # After two chord steps in a row that did not halve the bracket (the gap at
+        # round-off level, where the chord points anywhere, or a root at an end),
+        # bisection to the end: never many more steps than bisection alone
+        if slow >= 2 or not lo < c < hi:
             c = mid
+        width = hi - lo
         if slope:
             f_c = sign * _dgap(vy, g, a, w, t, c)
         else:
@@ -122,6 +132,8 @@ def _narrow(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi, sign, slope):
             f_hi = f_c
             f_lo = f_lo * 0.5 if last == -1 else f_lo
             last = -1
+        if slow < 2:
+            slow = slow + 1 if hi - lo > 0.5 * width else 0
     return lo, hi
 
 
