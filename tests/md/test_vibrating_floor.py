@@ -72,6 +72,33 @@ def test_plate_contact_matches_dense_sampling_of_the_gap():
     assert checked == 150
 
 
+def test_contact_is_the_last_float_before_the_plate_even_where_the_gap_is_noise():
+    """The contact time is narrowed to adjacent floats: the gap (as the kernel
+    evaluates it) is > 0 at the returned time and <= 0 one float later.  Flights
+    starting 1e-12 to 1e-6 above the plate at phases ``w t`` up to 6e5 rad, where
+    the gap near contact is round-off and a chord points anywhere: 3,000 of them.
+    (The bisection fallback of ``floor._narrow`` bounds the work there, which this
+    does not see: regula falsi alone also ends adjacent, in up to 200 steps.)"""
+    from granular_clock.md import floor
+
+    rng = np.random.default_rng(21)
+    checked = 0
+    for _ in range(3000):
+        a = float(rng.choice([0.05, 0.5, 2.0]))
+        w = 2 * math.pi * rng.uniform(0.05, 1.0)
+        t = rng.uniform(0.0, 1e5)
+        y0 = a * math.sin(w * t) + float(rng.choice([1e-12, 1e-9, 1e-6])) * rng.random()
+        vy = rng.normal() * float(rng.choice([0.01, 0.3, 2.0]))
+        tau = plate_event(y0, vy, G, a, w, t, math.inf)
+        if not 0.0 < tau < math.inf:
+            continue
+        assert floor._gap(y0, vy, G, a, w, t, tau) > 0.0, (y0, vy, a, w, t)
+        after = float(np.nextafter(tau, math.inf))
+        assert floor._gap(y0, vy, G, a, w, t, after) <= 0.0, (y0, vy, a, w, t, tau)
+        checked += 1
+    assert checked > 2000
+
+
 @pytest.mark.parametrize("depth", [1e-9, -1e-9, 1e-6, -1e-6])
 def test_grazing_flights(depth):
     """A flight tangent to the plate: gap ``depth`` at its minimum ``tau_c``, placed

@@ -31,9 +31,9 @@ bisection once two chord steps in a row have not halved the bracket (a gap at
 round-off level, where the chord points anywhere): about 20 evaluations of the
 gap a contact on a bed where bisection took about 50, never many more than
 bisection (at most 102 steps against its 100 over 30,000 random brackets, noisy
-ones included), the same guarantee (the returned time has ``h > 0`` as
-evaluated, the next float ``h <= 0``), a plate run at 1.85 times the speed
-(``benchmarks/README.md``).
+ones included, where the chord steps alone took up to 200), the same guarantee
+(the returned time has ``h > 0`` as evaluated, the next float ``h <= 0``), a
+plate run at 1.85 times the speed (``benchmarks/README.md``).
 
 Pieces are visited in time order and the first contact wins, so grazing
 flights (a minimum of ``h`` just above or just below 0) are decided by the sign
