@@ -99,6 +99,17 @@ def test_contact_is_the_last_float_before_the_plate_even_where_the_gap_is_noise(
     assert checked > 2000
 
 
+def test_narrowing_survives_values_halved_to_zero():
+    """Both ends' values at 0 (the Illinois halving can underflow; never seen in a
+    run): the step falls back to the midpoint instead of dividing 0 by 0 (which
+    raises in compiled code), and the bracket shrinks inside the one given."""
+    from granular_clock.md import floor
+
+    for narrow in (floor._narrow, python_version(floor._narrow)):
+        lo, hi = narrow(0.0, 0.0, G, 0.5, 2.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, False)
+        assert 0.0 <= lo < hi < 1e-100
+
+
 @pytest.mark.parametrize("depth", [1e-9, -1e-9, 1e-6, -1e-6])
 def test_grazing_flights(depth):
     """A flight tangent to the plate: gap ``depth`` at its minimum ``tau_c``, placed

@@ -111,7 +111,9 @@ def _narrow(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi, sign, slope):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
-        c = lo + (hi - lo) * (f_lo / (f_lo - f_hi))
+        # (f_lo - f_hi > 0 but where halving has driven both to 0: then bisect)
+        den = f_lo - f_hi
+        c = lo + (hi - lo) * (f_lo / den) if den > 0.0 else mid
         # After two chord steps in a row that did not halve the bracket (the gap at
         # round-off level, where the chord points anywhere, or a root at an end),
         # bisection to the end: never many more steps than bisection alone
