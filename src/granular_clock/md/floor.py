@@ -77,23 +77,20 @@ def _dgap(vy, g, a, w, t, tau):
 
 
 @numba.njit(cache=True, _nrt=False)
-def _critical(vy, g, a, w, t, lo, hi, d_lo):
-    """The root of ``h'`` on ``[lo, hi]`` (``h'`` monotone, of sign ``d_lo`` at
-    ``lo`` and the other at ``hi``): the midpoint of the bracket narrowed to
+def _critical(vy, g, a, w, t, lo, hi, d_lo, d_hi):
+    """The root of ``h'`` on ``[lo, hi]`` (``h'`` monotone, ``d_lo`` at ``lo`` and
+    ``d_hi`` of the other sign at ``hi``): the midpoint of the bracket narrowed to
     adjacent floats."""
-    sign = 1.0 if d_lo > 0.0 else -1.0  # (sign h' is > 0 at lo, <= 0 at hi)
-    f_hi = sign * _dgap(vy, g, a, w, t, hi)
-    lo, hi = _narrow(0.0, vy, g, a, w, t, lo, hi, sign * d_lo, f_hi, sign, True)
+    sign = 1.0 if d_lo > 0.0 else -1.0  # (sign h' is > 0 at lo, < 0 at hi)
+    lo, hi = _narrow(0.0, vy, g, a, w, t, lo, hi, sign * d_lo, sign * d_hi, sign, True)
     return 0.5 * (lo + hi)
 
 
 @numba.njit(cache=True, _nrt=False)
-def _entry(y0, vy, g, a, w, t, lo, hi):
-    """Last ``tau`` in ``[lo, hi]`` with ``h > 0``, for ``h(lo) > 0 >= h(hi)`` and
-    ``h`` monotone on the interval: the lower end of the bracket narrowed to
-    adjacent floats."""
-    f_lo = _gap(y0, vy, g, a, w, t, lo)
-    f_hi = _gap(y0, vy, g, a, w, t, hi)
+def _entry(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi):
+    """Last ``tau`` in ``[lo, hi]`` with ``h > 0``, for ``h(lo) = f_lo > 0 >= h(hi) =
+    f_hi`` and ``h`` monotone on the interval: the lower end of the bracket
+    narrowed to adjacent floats."""
     return _narrow(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi, 1.0, False)[0]
 
 
@@ -145,7 +142,7 @@ def _monotone(y0, vy, g, a, w, t, lo, hi):
     f_lo = _gap(y0, vy, g, a, w, t, lo)
     f_hi = _gap(y0, vy, g, a, w, t, hi)
     if f_lo > 0.0 and f_hi <= 0.0:
-        return _entry(y0, vy, g, a, w, t, lo, hi)
+        return _entry(y0, vy, g, a, w, t, lo, hi, f_lo, f_hi)
     if f_lo <= 0.0 and f_hi < f_lo:
         # touching by round-off and approaching: contact now
         return lo
@@ -158,7 +155,7 @@ def _piece(y0, vy, g, a, w, t, lo, hi):
     d_lo = _dgap(vy, g, a, w, t, lo)
     d_hi = _dgap(vy, g, a, w, t, hi)
     if (d_lo > 0.0 and d_hi < 0.0) or (d_lo < 0.0 and d_hi > 0.0):
-        c = _critical(vy, g, a, w, t, lo, hi, d_lo)
+        c = _critical(vy, g, a, w, t, lo, hi, d_lo, d_hi)
         tau = _monotone(y0, vy, g, a, w, t, lo, c)
         if tau < INF:
             return tau
