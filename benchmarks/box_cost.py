@@ -29,8 +29,9 @@ import time
 
 import numba
 import numpy as np
+from engine import system  # benchmarks/engine.py: the benchmark's systems
 
-from granular_clock.config import Partition, SimulationConfig
+from granular_clock.config import SimulationConfig
 from granular_clock.md import engine
 from granular_clock.md.box import box_wall_event
 from granular_clock.md.cells import crossing_event
@@ -42,17 +43,10 @@ BOXES = ("default", "five-windows")
 
 
 def box_config(box: str, gamma: float) -> SimulationConfig:
-    """The default system, or the same discs in five compartments whose walls
-    (full height) each have a window from y = 60 to 75 (as ``engine.py --box``)."""
-    config = SimulationConfig(duration=None, collisions=10**12, gamma=gamma,
-                              initial="random", sample_interval=5.0)
-    if box == "five-windows":
-        parts: list[Partition] = []
-        for k in range(1, 5):
-            x = config.W * k / 5
-            parts += [Partition(x, 0.0, 60.0), Partition(x, 75.0, config.H)]
-        config = config.replace(partitions=tuple(parts))
-    return config
+    """``engine.py``'s system of 600 discs in ``box`` (the default one, or five
+    compartments whose full-height walls each have a window from y = 60 to 75),
+    from ``initial = "random"``, at ``gamma``."""
+    return system(600, 10**12, box, "random").replace(gamma=gamma)
 
 
 def _events(sim: Simulation, before: dict[str, int], n: int) -> dict[str, float]:
