@@ -706,7 +706,8 @@ def reproduce(
         try:
             summary[f"analysis_{key}"] = analyze_signal(
                 tsr["t"], tsr["n_left"], temperature=tsr["temperature"],
-                mean_height=tsr["mean_height"], species_names=run.species_names)
+                mean_height=tsr["mean_height"], species_names=run.species_names,
+                counts=[sp.count for sp in run.config.species])
         except UserInputError as exc:  # too short a record to analyse
             summary[f"analysis_{key}"] = {"error": str(exc)}
     summary["sweep_rows"] = sweep.rows

@@ -13,6 +13,7 @@ From the paper's Fig. 1a start (small discs in L, big in R):
 import pytest
 
 from granular_clock.analysis import analyze_signal, regime_criteria
+from granular_clock.analysis.regimes import TOO_SHORT
 from granular_clock.config import SimulationConfig
 from granular_clock.md.run import simulate
 
@@ -22,7 +23,8 @@ def run_and_analyze(gamma: float, duration: float) -> dict:
     result = simulate(config, handle_signals=False)
     ts = result.timeseries
     return analyze_signal(ts["t"], ts["n_left"], temperature=ts["temperature"],
-                          mean_height=ts["mean_height"], species_names=result.species_names)
+                          mean_height=ts["mean_height"], species_names=result.species_names,
+                          counts=[s.count for s in config.species])
 
 
 def test_short_run_at_high_gamma_is_homogeneous():
@@ -85,3 +87,35 @@ def test_run_at_the_lower_end_of_the_clock_window_is_intermittent():
     small = criteria.species[0]
     assert small.asymmetry_amplitude >= 0.15 and small.switches >= 1
     assert not small.oscillating
+
+
+def test_a_run_shorter_than_one_period_gets_no_regime():
+    """Issue "Seams that leak", item 7: ``analyze`` of a 580-unit run of the default
+    system (period about 2000) said ``asymmetric``, ``classified: true``.  In its
+    stationary part (t = 290-580) the small discs slide from 0.46 to 0.20: the first
+    half-swing of the clock, not a frozen state."""
+    config = SimulationConfig(duration=580.0, sample_interval=5.0)
+    result = simulate(config, handle_signals=False)
+    ts = result.timeseries
+    summary = analyze_signal(ts["t"], ts["n_left"], species_names=result.species_names,
+                             counts=(500, 100))
+    assert summary["regime"] == TOO_SHORT and not summary["classified"]
+    assert "to reach its state" in summary["reason"]
+    assert summary["mixture_formation"] > 0.2
+
+
+def test_a_sweep_of_short_points_gives_no_verdict(tmp_path):
+    """Item 7's sweep: 100,000 collisions a point (150-225 time units) called every
+    point asymmetric.  Inside the clock window (0.58, 0.7) the record holds a small
+    part of one period; at gamma = 3 the 100 big discs are still climbing from 0.10
+    to 0.29 over the stationary part (measured): no point shows a formed state.
+    (The rule keeps settled states: test_short_run_at_low_gamma_is_asymmetric and
+    test_short_run_at_high_gamma_is_homogeneous above.)"""
+    from granular_clock.analysis.sweep import run_sweep
+
+    base = SimulationConfig(duration=None, collisions=100_000, sample_interval=1.0)
+    result = run_sweep(base, "gamma", [0.58, 0.7, 3.0], out_dir=tmp_path, max_workers=1,
+                       progress=False)
+    table = result.table
+    assert list(table["regime"]) == [TOO_SHORT] * 3, list(table["regime"])
+    assert all("to reach its state" in r for r in table["reason"]), list(table["reason"])

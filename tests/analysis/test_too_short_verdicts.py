@@ -14,7 +14,11 @@ import pytest
 
 from granular_clock.analysis.regimes import TOO_SHORT
 from granular_clock.analysis.summary import analyze_signal
-from granular_clock.analysis.synthetic import clock_signal, homogeneous_signal
+from granular_clock.analysis.synthetic import (
+    asymmetric_signal,
+    clock_signal,
+    homogeneous_signal,
+)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
@@ -59,3 +63,54 @@ def test_too_few_samples_is_a_verdict_not_a_traceback():
     assert result["regime"] == TOO_SHORT
     assert "10 samples in the whole record" in result["reason"]
     assert result["period"] == {"small": None, "big": None}
+
+
+# -- a record still on its way is not a state (issue "Seams that leak", item 7) -----------
+
+def _half_swing(t: np.ndarray, seed: int) -> np.ndarray:
+    """From the Fig. 1a start, the small discs' fraction sliding from 1 to 0.2 over
+    the whole record (the first half-swing of a clock of period ~2000 seen for 600
+    time units), the big discs' settling at 0.12 within 20 time units, on the
+    binomial noise of 500 + 100 discs: what ``analyze`` saw of a 580-unit run."""
+    rng = np.random.default_rng(seed)
+    small = 1.0 - 0.8 * (t - t[0]) / (t[-1] - t[0])
+    big = 0.12 * (1.0 - np.exp(-(t - t[0]) / 20.0))
+    true = np.column_stack([small, big])
+    return rng.binomial((500, 100), true) / np.array([500.0, 100.0])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_record_still_on_its_way_gets_no_state_verdict(seed):
+    t = np.arange(0.0, 600.0, 5.0)
+    result = analyze_signal(t, _half_swing(t, seed), counts=(500, 100))
+    assert result["regime"] == TOO_SHORT
+    assert not result["classified"]
+    assert "to reach its state" in result["reason"] and "small" in result["reason"]
+    # the small discs' second half spans 0.2-0.6 (0.65 at its 99th percentile with the
+    # noise, 0.675 with the slack): they enter it after about 40 % of the record
+    assert 0.3 < result["formation"]["small"] < 0.5
+    assert result["mixture_formation"] > 0.2
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_a_settled_state_on_a_short_record_keeps_its_verdict(seed):
+    """The rule must not swallow real frozen or homogeneous states: relaxing from the
+    Fig. 1a start within 20 time units, they have formed within a few percent of a
+    record of 600 time units."""
+    t = np.arange(0.0, 600.0, 5.0)
+    frozen = analyze_signal(t, asymmetric_signal(t, transient=20.0, seed=seed),
+                            counts=(500, 100))
+    assert frozen["regime"] == "asymmetric" and frozen["classified"]
+    assert frozen["mixture_formation"] < 0.2
+    mixed = analyze_signal(t, homogeneous_signal(t, transient=20.0, seed=seed),
+                           counts=(500, 100))
+    assert mixed["regime"] == "homogeneous" and mixed["classified"]
+    assert mixed["mixture_formation"] < 0.2
+
+
+def test_a_given_t_min_is_the_callers_word():
+    """With ``t_min`` given the caller asserts where the transient ends: the
+    formation rule, which needs the automatic cut, does not apply."""
+    t = np.arange(0.0, 600.0, 5.0)
+    result = analyze_signal(t, _half_swing(t, 0), counts=(500, 100), t_min=300.0)
+    assert result["classified"]

@@ -56,6 +56,7 @@ def analyze(run: Any, *, t_min: float | None = None) -> dict[str, Any]:
         mean_height=series.get("mean_height"),
         species_names=species_names,
         t_min=t_min,
+        counts=[sp.count for sp in run.config.species],
     )
     complete = getattr(run, "complete", None)
     if complete is None:  # a RunResult: it ran to its stop condition

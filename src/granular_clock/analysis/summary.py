@@ -53,6 +53,42 @@ MIN_PERIODS = 3
 SWING_FACTOR = 2.0
 
 
+#: Verdicts that claim a state rather than a motion: the record must show the state
+#: formed early (:func:`formation_fraction`).
+STATE_REGIMES = ("asymmetric", "homogeneous")
+#: Slack, in fraction of a species' discs, around the band of the record's second
+#: half that a species must have entered to have formed: about one binomial
+#: standard deviation of 500 discs at 1/2 (0.022), so that a frozen species whose
+#: few discs still leak slowly has formed when it first comes that close.
+FORMATION_TOLERANCE = 0.025
+#: A state verdict needs the mixture to have formed within this fraction of the
+#: record (so that the state is watched for at least four times as long as it took
+#: to form).  Measured on the default system from the Fig. 1a start (seed 1-3):
+#: at most 0.09 on 2,000-unit runs at gamma = 0.2, 0.3, 1.2 and 3 (frozen and
+#: homogeneous states, the 100 big discs still settling for half the record while
+#: the 500 small ones hold), 0.33-0.42 on runs of 580 time units or 100,000
+#: collisions at gamma = 0.58, 0.7 and 3 (the first half-swing of a clock of period
+#: ~2000, a relaxation longer than the record): docs/analysis.md.
+MAX_FORMATION = 0.2
+
+
+def formation_fraction(t: ArrayLike, x: ArrayLike,
+                       tolerance: float = FORMATION_TOLERANCE) -> np.ndarray:
+    """When each species reached its state, as a fraction of the record (shape [S]).
+
+    The state of a species is the band of its values over the record's second half
+    (the 1st to 99th percentile, as :func:`~granular_clock.analysis.stationary.transient_end`
+    takes it) widened by ``tolerance``; it formed at the first sample inside.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    x = x[:, None] if x.ndim == 1 else x
+    low, high = np.percentile(x[t.size // 2 :], (1.0, 99.0), axis=0)
+    inside = (x >= low - tolerance) & (x <= high + tolerance)
+    span = float(t[-1] - t[0])
+    return (t[np.argmax(inside, axis=0)] - t[0]) / span if span > 0 else np.zeros(x.shape[1])
+
+
 def _too_few_samples(t: ArrayLike, n_left: ArrayLike, t_min: float | None) -> dict | None:
     """``None`` if the record and its stationary part hold :data:`MIN_SAMPLES`
     samples; else what is known about the shortfall.  A ``t_min`` given by the
@@ -93,7 +129,8 @@ def _too_short_result(short: dict, species_names: Sequence[str] | None,
         "stationary": {"t_min": short["t_min"], "t_max": short["t_max"],
                        "samples": short["samples"], "dt": None, "automatic": t_min is None,
                        "requested_t_min": None if t_min is None else float(t_min)},
-        "mean": dict(none), "asymmetry_amplitude": dict(none),
+        "mean": dict(none), "formation": dict(none), "mixture_formation": None,
+        "asymmetry_amplitude": dict(none),
         "oscillation_amplitude": dict(none), "rms_amplitude": dict(none),
         "frequency": dict(none), "period": dict(none), "quality_factor": dict(none),
         "satellite_peaks": {name: [] for name in names},
@@ -119,6 +156,7 @@ def analyze_signal(
     species_names: Sequence[str] | None = None,
     t_min: float | None = None,
     thresholds: RegimeThresholds | None = None,
+    counts: Sequence[int] | None = None,
 ) -> dict[str, Any]:
     """Regime, amplitudes, spectrum, cycles and phase lag of a signal, as a dict.
 
@@ -140,6 +178,11 @@ def analyze_signal(
         (:func:`~granular_clock.analysis.stationary.transient_end`).
     thresholds : RegimeThresholds, optional
         Of the regime classifier.
+    counts : sequence of int, optional
+        Discs of each species: they weight the species' formation times
+        (:func:`formation_fraction`) in the mixture's, which a state verdict needs
+        at most :data:`MAX_FORMATION` when ``t_min`` is automatic (default: equal
+        weights).  ``analyze``, sweeps and ``reproduce`` pass the run's own numbers.
 
     Returns
     -------
@@ -152,7 +195,9 @@ def analyze_signal(
         ``asymmetry_amplitude``, ``oscillation_amplitude``, ``rms_amplitude``,
         ``frequency``, ``period``, ``quality_factor``, ``satellite_peaks``,
         ``period_spread`` (``mean_cycle_period``, ``std``, ``cv``, ``cycles``),
-        ``phase_lag``, ``regime_criteria``; with ``temperature``: ``temperature``,
+        ``phase_lag``, ``regime_criteria``, ``formation`` (per species: the fraction
+        of the record it took to reach its state), ``mixture_formation`` (those
+        weighted by ``counts``); with ``temperature``: ``temperature``,
         ``temperature_ratio``; with ``mean_height``: ``mean_height``
         (``{species: {"L": h, "R": h}}``), ``vertical_segregation`` (height of the
         species above species 0, per box: > 0 means it rides above the small discs).
@@ -196,6 +241,26 @@ def analyze_signal(
             f"half-range {swing[names.index(name)]:.3g}): run longer"
         )
 
+    # a verdict of a state (a fixed offset, or none) needs the state to have formed
+    # early in the record: a record still on its way -- the first half-swing of a
+    # slow clock, a relaxation longer than the record -- shows no state yet
+    weights = (np.ones(species) if counts is None
+               else np.asarray([float(c) for c in counts], dtype=np.float64))
+    if weights.shape != (species,) or not np.all(weights > 0):
+        raise UserInputError(f"counts must be {species} positive numbers (one per column), "
+                             f"got {list(counts or [])}")
+    formed = formation_fraction(t_all, x_all)
+    formation = float(np.dot(formed, weights) / weights.sum())
+    if automatic and regime in STATE_REGIMES and formation > MAX_FORMATION:
+        slowest = int(np.argmax(formed))
+        regime = TOO_SHORT
+        reason = (
+            f"the mixture took {formation:.0%} of the record to reach its state (weighted "
+            f"by disc numbers; {names[slowest]} {formed[slowest]:.0%}): a {criteria.regime} "
+            f"state must form within {MAX_FORMATION:.0%} of it to be told from a slow "
+            "swing or a relaxation longer than the record: run longer"
+        )
+
     def per_species(values: Sequence[Any] | np.ndarray) -> dict[str, Any]:
         return {name: _number(v) for name, v in zip(names, values, strict=True)}
 
@@ -220,6 +285,8 @@ def analyze_signal(
             "requested_t_min": _number(t_start),
         },
         "mean": per_species(xs.mean(axis=0)),
+        "formation": per_species(formed),
+        "mixture_formation": formation,
         "asymmetry_amplitude": per_species(asymmetry_amplitude(xs)),
         "oscillation_amplitude": per_species([c.amplitude for c in cycles]),
         "rms_amplitude": per_species(rms_amplitude(xs)),

@@ -389,6 +389,7 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
         temperature=timeseries["temperature"],
         mean_height=timeseries["mean_height"],
         species_names=names,
+        counts=[s.count for s in config.species],
         **dict(task.get("analyze_kwargs") or {}),
     )
     return sweep_row(
