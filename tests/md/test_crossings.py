@@ -10,8 +10,9 @@ another, at its exact time.
 - a disc's crossings chain (each enters the compartment the next one leaves);
 - the crossings pending at a stop are the rows the engine records later, bit for
   bit; a record that fills up is drained without changing anything;
-- the run file holds the record (and a resumed run the uninterrupted one's:
-  ``tests/md/test_box_layouts.py``, ``tests/lifecycle/test_kill_anywhere.py``).
+- the run file holds the record, complete to its end (and a resumed run the
+  uninterrupted one's, row order included: ``tests/md/test_box_layouts.py``,
+  ``tests/lifecycle/test_kill_anywhere.py``, ``tests/lifecycle/test_seams.py``).
 
 Shown to fail: with the crossing check dropped from the collision partner's
 flight (``_fly`` of disc ``j`` replaced by a plain ``advance`` in
@@ -161,10 +162,10 @@ def test_the_run_file_holds_the_record(tmp_path):
 
 
 def test_a_file_ending_with_pending_crossings_has_them_in_its_record(tmp_path):
-    """The run file's rows lack the crossings made since each disc's last event;
-    ``read_crossings`` adds them from the committed state.  Find an end time with
-    such crossings (they are rare: a few stops in a hundred), end a run there and
-    read its file."""
+    """The run file's rows include the crossings made since each disc's last event
+    (written at each commit, found from the state: ``pending_included``).  Find an
+    end time with such crossings (they are rare: a few stops in a hundred), end a
+    run there and read its file."""
     config = paper_box(duration=1000.0)
     sim = Simulation(config)
     end = None
@@ -178,7 +179,8 @@ def test_a_file_ending_with_pending_crossings_has_them_in_its_record(tmp_path):
                       handle_signals=False)
     written = read_crossings(tmp_path / "run.h5", pending=False)
     complete = read_crossings(tmp_path / "run.h5")
-    assert len(complete["t"]) > len(written["t"])
+    for key, value in complete.items():
+        np.testing.assert_array_equal(written[key], value, err_msg=key)
     in_memory = simulate(config.replace(duration=end), handle_signals=False)
     for key, value in in_memory.crossings.items():
         np.testing.assert_array_equal(complete[key], value, err_msg=key)

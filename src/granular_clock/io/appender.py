@@ -53,7 +53,7 @@ import numpy as np
 
 from granular_clock.config import SimulationConfig
 from granular_clock.errors import UserInputError
-from granular_clock.io.atomic import fsync_path, temporary_path
+from granular_clock.io.atomic import fsync_path, remove_stale_temporaries, temporary_path
 from granular_clock.io.conventions import cf_units, stamp_conventions
 from granular_clock.io.runfile import (
     FINAL_LAYOUT,
@@ -116,13 +116,19 @@ CROSSING_LAYOUT = {
     "to": (np.int64, "1", "compartment entered"),
 }
 
+#: Attribute of ``/crossings``: 1 where every commit wrote, with the rows the engine
+#: had recorded, the crossings pending at its time (so the committed rows are the
+#: whole record up to the commit, in time order); files without it hold only the
+#: recorded rows, and a reader adds the pending ones from the committed state.
+PENDING_INCLUDED = "pending_included"
+
 _PURE = b"This is a netCDF dimension but not a netCDF variable."
 
 
 def _unlimited_dimension(group: h5py.Group, name: str) -> h5py.Dataset:
     """A netCDF-4 unlimited dimension without a coordinate variable (the crossings'
-    times are not monotonic: recorded in the order found): readers take its length
-    from the variables attached to it."""
+    times need not be unique, and files from before ``pending_included`` hold them in
+    the order found): readers take its length from the variables attached to it."""
     dataset = group.create_dataset(name, shape=(0,), maxshape=(None,), chunks=(1024,),
                                    dtype="f4")
     dataset.make_scale(_PURE + b"         0")
@@ -305,6 +311,7 @@ class RunAppender:
         self.path = Path(path)
         self.config = config
         self.n_discs = config.n_discs
+        remove_stale_temporaries(self.path)  # left by a writer killed while copying
         tmp = temporary_path(self.path)
         prefix = prefix or {}
         need = sum(np.asarray(a).nbytes for a in template.values()) * 2
@@ -443,9 +450,9 @@ class RunAppender:
         xg = f.create_group("crossings")
         xg.attrs["description"] = (
             "every passage of a disc's centre from one compartment to another, at its "
-            "exact time, sorted by the time it was recorded (the disc's next event: "
-            "sort by t); the crossings since each disc's last event follow from the "
-            "checkpoint's state (granular_clock.io.read_crossings adds them)")
+            "exact time, sorted by time; complete up to the time of the last commit "
+            "(the crossings pending then, since each disc's last event, included)")
+        xg.attrs[PENDING_INCLUDED] = np.int8(1)
         crossing = _unlimited_dimension(xg, "crossing")
         x_prefix = prefix.get("crossings")
         self._crossings: dict[str, h5py.Dataset] = {}

@@ -9,6 +9,8 @@ itself survives a power cut.
 
 A ``SIGKILL`` while the temporary file is being written leaves that temporary
 file behind (nothing can clean up after ``SIGKILL``); the target is untouched.
+The next writer of the same target removes it (:func:`remove_stale_temporaries`:
+the temporary files of that target whose process is gone).
 
 Kept rather than taken from a dependency: neither h5py nor the standard library
 offers an atomic replace with the folder fsync, and the small packages that did
@@ -27,6 +29,41 @@ def temporary_path(path: str | Path) -> Path:
     """Name of the temporary sibling used to write ``path``: ``.<name>.tmp-<pid>``."""
     path = Path(path)
     return path.with_name(f".{path.name}.tmp-{os.getpid()}")
+
+
+def _alive(pid: int) -> bool:
+    """Whether a process ``pid`` exists on this machine (one of another user's too)."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:  # PermissionError: it exists, and is not ours
+        return True
+    return True
+
+
+def remove_stale_temporaries(path: str | Path) -> list[Path]:
+    """Remove the temporary siblings of ``path`` (``.<name>.tmp-<pid>``) whose
+    writing process is gone (killed during its write); returns them.  Those of a
+    live process (another writer) and this process's own are left alone."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    prefix = f".{path.name}.tmp-"
+    removed: list[Path] = []
+    try:
+        entries = list(os.scandir(folder))
+    except OSError:
+        return removed
+    for entry in entries:
+        if not entry.name.startswith(prefix):
+            continue
+        pid = entry.name[len(prefix):]
+        if not pid.isdigit() or int(pid) == os.getpid() or _alive(int(pid)):
+            continue
+        with contextlib.suppress(OSError):
+            os.unlink(entry.path)
+            removed.append(Path(entry.path))
+    return removed
 
 
 def fsync_path(path: str | Path) -> None:
@@ -58,6 +95,7 @@ def atomic_write(path: str | Path) -> Iterator[Path]:
         The temporary file to write, in the same folder as ``path``.
     """
     path = Path(path)
+    remove_stale_temporaries(path)
     tmp = temporary_path(path)
     try:
         yield tmp

@@ -45,6 +45,7 @@ def check_output(
     suffixes: tuple[str, ...] | None = None,
     must_exist: bool = False,
     exists_hint: str = "replace it with --overwrite or choose another name",
+    in_place: bool = False,
 ) -> Path:
     """Check that ``path`` can be written, before anything is computed.
 
@@ -63,6 +64,10 @@ def check_output(
         The file is to be continued (``--resume``): it must exist.
     exists_hint : str
         What the error for an existing file suggests.
+    in_place : bool
+        The file is continued in place (``--resume`` without another ``--out``),
+        which replaces it: a read-only file (no write permission bit, or not
+        writable by this user) is refused unless ``overwrite``.
 
     Returns
     -------
@@ -74,7 +79,8 @@ def check_output(
         Naming the flag, the path and the problem: the folder is missing, not a
         folder or not writable; the name (with the temporary name of the atomic
         write) is too long for the file system; the file exists and
-        ``overwrite`` is false; the extension is not one of ``suffixes``.
+        ``overwrite`` is false; the extension is not one of ``suffixes``; a file
+        continued ``in_place`` is read-only and ``overwrite`` is false.
     """
     text = os.fspath(path)
     if not text:
@@ -109,10 +115,24 @@ def check_output(
             raise UserInputError(f"{flag} {text!r} exists and is not a regular file")
         if not (overwrite or must_exist):
             raise UserInputError(f"{flag} {text!r} exists; {exists_hint}")
+        if in_place and not overwrite and _read_only(path):
+            raise UserInputError(
+                f"{flag} {text!r} is read-only, and continuing it replaces it; make it "
+                "writable, continue it into another file with --out, or replace it "
+                "anyway with --overwrite")
     elif must_exist:
         raise UserInputError(f"{flag} {text!r} does not exist: nothing to resume")
     _check_writable(folder, flag, text)
     return path
+
+
+def _read_only(path: Path) -> bool:
+    """No write permission bit at all (``chmod 444``: which ``os.access`` does not
+    see for root), or not writable by this user."""
+    try:
+        return not (path.stat().st_mode & 0o222) or not os.access(path, os.W_OK)
+    except OSError:
+        return False
 
 
 def _check_writable(folder: Path, flag: str, text: str) -> None:

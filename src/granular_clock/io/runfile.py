@@ -807,7 +807,9 @@ def _read_open_run(f: h5py.File, path: Path, load_checkpoint: bool,
         if slot is not None:
             checkpoint_meta = json.loads(_decode(f["checkpoint"].attrs.get("meta", "{}")))
             checkpoint_meta.update(next_sample=commit["next_sample"],
-                                   next_snapshot=commit["next_snapshot"])
+                                   next_snapshot=commit["next_snapshot"],
+                                   generation=commit["generation"],
+                                   n_crossings=commit["n_crossings"])
             if load_checkpoint:
                 checkpoint = {k: v for k, v in slot.items() if not k.startswith("final_")}
         elif load_checkpoint:

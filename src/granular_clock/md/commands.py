@@ -364,34 +364,38 @@ def simulate_command(args: argparse.Namespace) -> int:
     if args.log_interval < 0 or not math.isfinite(args.log_interval):
         raise UserInputError(f"--log-interval must be >= 0 seconds, got {args.log_interval}")
     source = None
-    if args.resume:
-        source = Path(args.resume if isinstance(args.resume, str) else (args.out or "run.h5"))
+    default_out = args.out if args.out is not None else "run.h5"  # "" is refused below
+    if args.resume is not False:
+        given = args.resume if isinstance(args.resume, str) else default_out
+        check_output(given, flag="--resume", must_exist=True)
+        source = Path(given)
         out = Path(args.out) if args.out is not None else source
         from granular_clock.io import read_run
 
-        check_output(source, flag="--resume", must_exist=True)
         saved = read_run(source)
         config = resume_config(args, saved, source)
         start_t = float(saved.final["t"])
         start_c = int(saved.attrs.get("final_collisions", saved.timeseries["collisions"][-1]
                                       if saved.n_samples else 0))
         forking = out != source and not (out.exists() and os.path.samefile(out, source))
-        check_output(args.out if args.out is not None else out,
-                     overwrite=args.overwrite or not forking, must_exist=not forking)
+        # continued in place: the file is replaced, so a read-only one needs --overwrite
+        check_output(args.out if args.out is not None else out, overwrite=args.overwrite,
+                     must_exist=not forking, in_place=not forking)
     else:
         config = config_from_args(args)
-        out = Path(args.out or "run.h5")
         start_t, start_c = 0.0, 0
-        check_output(args.out or "run.h5", overwrite=args.overwrite,
+        check_output(default_out, overwrite=args.overwrite,
                      exists_hint="continue it with --resume, replace it with --overwrite, "
                      "or choose another --out")
+        out = Path(default_out)
         forking = False
-    if args.plot:
-        check_plot(args.plot, overwrite=args.overwrite or bool(args.resume))
+    if args.plot is not None:
+        # a resume in place draws its figure again; a fork's is a new output
+        check_plot(args.plot, overwrite=args.overwrite or (source is not None and not forking))
     progress = RateMeter(_progress(args, config, start_t, start_c))
     try:
         result = simulate(config, out=out, resume=source if source is not None else False,
-                          progress=progress, overwrite=args.overwrite or bool(source),
+                          progress=progress, overwrite=args.overwrite,
                           command=getattr(args, "command_line", None))
     except RunInterrupted as exc:
         progress.close()

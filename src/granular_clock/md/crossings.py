@@ -59,6 +59,34 @@ def concat_records(*records: dict[str, np.ndarray] | None) -> dict[str, np.ndarr
                         for k in CROSSING_KEYS})
 
 
+def without_rows(record: dict[str, np.ndarray],
+                 rows: dict[str, np.ndarray] | None) -> dict[str, np.ndarray]:
+    """``record`` without the rows equal to one of ``rows`` (same ``t`` to the bit,
+    ``disc``, ``from`` and ``to``): a crossing written while it was pending and
+    recorded by the engine afterwards is the same row."""
+    if rows is None or not len(rows["t"]) or not len(record["t"]):
+        return record
+    drop = np.zeros(len(record["t"]), dtype=bool)
+    for t, disc, src, dst in zip(rows["t"], rows["disc"], rows["from"], rows["to"],
+                                 strict=True):
+        drop |= ((record["t"] == t) & (record["disc"] == disc) & (record["from"] == src)
+                 & (record["to"] == dst))
+    return {k: np.asarray(record[k])[~drop] for k in CROSSING_KEYS}
+
+
+def rows_to_commit(recorded: dict[str, np.ndarray], pending: dict[str, np.ndarray],
+                   committed_pending: dict[str, np.ndarray] | None) -> dict[str, np.ndarray]:
+    """The crossing rows a commit appends so that the file's record is complete up
+    to the commit's time and sorted by time across commits: the rows ``recorded``
+    since the last commit and those ``pending`` now, less the rows the last commit
+    wrote while they were pending (``committed_pending``; each of them is now
+    either recorded or still pending).  Every row has a time after the last
+    commit's and at most this one's, so the file's rows are in time order whatever
+    the moments of the commits (a stopped and resumed run writes the uninterrupted
+    run's rows in the same order)."""
+    return sort_record(without_rows(concat_records(recorded, pending), committed_pending))
+
+
 def pending_crossings(x0: np.ndarray, vx: np.ndarray, t0: np.ndarray, t: float,
                       edges: np.ndarray, species: np.ndarray) -> dict[str, np.ndarray]:
     """The crossings between each disc's stored flight ``(x0, vx)`` at its time

@@ -16,6 +16,7 @@ the trajectory of the uninterrupted run.
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -24,7 +25,7 @@ import signal
 import sys
 import threading
 import time as _time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -34,6 +35,7 @@ import numpy as np
 from granular_clock import __version__
 from granular_clock.config import SimulationConfig
 from granular_clock.errors import FileFormatError, OutputError, UserInputError
+from granular_clock.md.crossings import rows_to_commit
 from granular_clock.md.simulation import (
     EVENT_KINDS,
     STOPPED_BY_COLLISIONS,
@@ -187,6 +189,51 @@ class RunResult:
 
         return plot_n_left(self.timeseries["t"], self.timeseries["n_left"], self.species_names,
                            ax=ax, title=f"gamma = {self.config.gamma:g}")
+
+
+#: Name of the checkpoint array holding the operations' states (JSON, zero-padded
+#: uint8), and the unit of its size.
+OPERATIONS_STATE = "operations"
+OPERATIONS_STATE_BYTES = 4096
+
+
+def _read_source(f: Any, path: Path) -> Any:
+    """:func:`granular_clock.io.read_run` of the open file ``f`` (with its checkpoint,
+    snapshots left in the file)."""
+    from granular_clock.io.runfile import _read_open_run
+
+    try:
+        return _read_open_run(f, path, True, False)
+    except FileFormatError:
+        raise
+    except (OSError, KeyError, ValueError, TypeError, RuntimeError) as exc:
+        raise FileFormatError(f"run file '{path}' is damaged or incomplete: {exc}") from exc
+
+
+class _OpenSnapshots(Mapping[str, np.ndarray]):
+    """The first ``frames`` snapshots of an open run file's ``/snapshots``, a field
+    read when asked (a resume copies them one field at a time)."""
+
+    def __init__(self, group: Any, frames: int) -> None:
+        from granular_clock.io.runfile import SNAPSHOT_LAYOUT
+
+        self.group, self.frames = group, frames
+        self._keys = [k for k in SNAPSHOT_LAYOUT if k in group]
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        from granular_clock.io.appender import read_live
+
+        if key not in self._keys:
+            raise KeyError(key)
+        dataset = self.group[key]
+        return read_live(dataset, self.frames) if dataset.file.swmr_mode else dataset[
+            : self.frames]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._keys)
+
+    def __len__(self) -> int:
+        return len(self._keys)
 
 
 class _SignalFlag:
@@ -352,7 +399,8 @@ class Run:
 
     The parameters are those of :func:`simulate`.  The output is checked when
     the run is made; the file is locked, created (or, on resume, rebuilt from
-    the source's committed prefix) when :meth:`run` starts.
+    the source's committed prefix: time series, snapshots, crossings and state of
+    one commit, read from one open file) when :meth:`run` starts.
 
     Attributes
     ----------
@@ -396,9 +444,9 @@ class Run:
         forking = False
         if source is not None and path is not None and source != path:
             forking = not (path.exists() and source.exists() and os.path.samefile(source, path))
+        in_place = source is not None and not forking
         if path is not None:
-            check_output(path, overwrite=overwrite or (source is not None and not forking),
-                         must_exist=source is not None and not forking)
+            check_output(path, overwrite=overwrite, must_exist=in_place, in_place=in_place)
         self.path, self.source, self.forking = path, source, forking
         self.handle_signals = handle_signals
         self.command = command
@@ -419,6 +467,12 @@ class Run:
         self.changes: list[dict[str, Any]] = []
         self._unwritten_changes: list[dict[str, Any]] = []
         self._writer = None
+        #: Whether the run file holds a committed checkpoint (a resume's prefix is one).
+        self._has_checkpoint = False
+        #: Bytes of the checkpoint's operations state (fixed when the file is made).
+        self._operations_bytes: int | None = None
+        #: The crossings the last commit wrote while they were pending (see _commit).
+        self._committed_pending: dict[str, np.ndarray] | None = None
         self._stop = False
         #: Wall seconds a call into the compiled loop aims at (the live view asks
         #: for shorter calls, to draw 25 frames a second).
@@ -427,12 +481,26 @@ class Run:
     # -- composing ---------------------------------------------------------------------
     def add(self, operation: Any) -> Any:
         """Attach an operation (an :class:`~granular_clock.md.operations.Operation`);
-        returns it."""
-        from granular_clock.md.operations import Operation
+        returns it.
+
+        Its trigger's state is saved with every checkpoint and restored when the
+        run is resumed with the same operations added again (matched by ``repr``
+        and rank: ``docs/files.md``, "Operations on triggers").  A
+        :class:`~granular_clock.md.operations.Sampler` or
+        :class:`~granular_clock.md.operations.SnapshotWriter` of one's own is
+        refused (:class:`UserInputError`): only the run's own are written to the
+        run file; add observables with :meth:`add_observable`."""
+        from granular_clock.md.operations import Operation, Sampler, SnapshotWriter
 
         if not isinstance(operation, Operation):
-            raise UserInputError(f"Run.add: expected an Operation (Action, Sampler...), "
+            raise UserInputError(f"Run.add: expected an Operation (Action, Progress...), "
                                  f"got {operation!r}")
+        if isinstance(operation, Sampler | SnapshotWriter):
+            # only the run's own sampler and snapshot writer are committed to the file
+            raise UserInputError(
+                f"Run.add: a {type(operation).__name__} of one's own would not be written "
+                "to the run file (only the run's own are committed); sample more with "
+                "run.add_observable(Observable(...)), take snapshots with snapshot_interval")
         self.operations.append(operation)
         return operation
 
@@ -477,58 +545,127 @@ class Run:
                 lock.release()
 
     def _start(self) -> None:
-        config = self.config
-        prefix = None
-        if self.source is not None:
-            from granular_clock.io import read_run
+        if self.source is None:
+            sim = Simulation(self.config)
+            self.sim = sim
+            self.history = [history_entry("start", command=self.command, sim=sim)]
+            self._shapes = self._observable_shapes()
+            if self.path is not None:
+                self._open_writer(None)
+            return
+        from granular_clock.io.runfile import _open
 
-            saved = read_run(self.source, load_checkpoint=True, load_snapshots=False)
-            if saved.checkpoint is None or saved.checkpoint_meta is None:
-                raise FileFormatError(f"{str(self.source)!r} holds no checkpoint to resume from")
-            _check_resumable(saved.config, config, self.source)
-            if saved.attrs.get("changes"):
-                raise UserInputError(
-                    f"cannot resume {str(self.source)!r}: its simulation was changed while "
-                    "it ran (the history lists the changes), so its configuration no longer "
-                    "describes it; start a new run from its final state with --initial-state"
-                )
-            sim = Simulation(config, state=saved.checkpoint)
-            _check_extends(config, sim, self.source)
-            meta = saved.checkpoint_meta
-            self.sampler.trigger.index = int(meta["next_sample"])
-            if self.snapshot_writer is not None:
-                self.snapshot_writer.trigger.index = int(meta["next_snapshot"])
-            history = [h for h in saved.attrs.get("history") or []
-                       if h.get("action") != "change"]  # the changes are kept apart
-            if not history:  # a file from before the history: its writer as far as known
-                history = [{"action": "start", "package_version": saved.package_version,
-                            "command": None}]
-            if saved.package_version != __version__:
-                log.warning("%s was written by granular_clock %s; continuing it with %s "
-                            "(recorded in its history)", self.source, saved.package_version,
-                            __version__)
-            history.append(history_entry("fork" if self.forking else "resume",
-                                         command=self.command, sim=sim,
-                                         source=self.source if self.forking else None))
-            self.changes = list(saved.attrs.get("changes") or [])
-            prefix = self._prefix(saved, sim)
-        else:
-            sim = Simulation(config)
-            history = [history_entry("start", command=self.command, sim=sim)]
+        # One open file, one commit: the time series, snapshots, crossings and state
+        # the new file starts from are all those of the commit read first, whatever
+        # the source's writer (still running, maybe) commits meanwhile.
+        with _open(self.source) as f:
+            saved = _read_source(f, self.source)
+            sim = self._resumed(saved)
+            prefix = self._prefix(saved, sim, f)
+            self._restore_operations(saved, sim)
+            self._shapes = self._observable_shapes()
+            if self.path is not None:
+                prefix["checkpoint"] = {**prefix["checkpoint"],
+                                        OPERATIONS_STATE: self._operations_array()}
+                self._open_writer(prefix)
+                self._has_checkpoint = True
+
+    def _resumed(self, saved: Any) -> Simulation:
+        """The simulation of the checkpoint of ``saved`` (the source's), checked."""
+        config = self.config
+        if saved.checkpoint is None or saved.checkpoint_meta is None:
+            raise FileFormatError(f"{str(self.source)!r} holds no checkpoint to resume from")
+        _check_resumable(saved.config, config, self.source)
+        if saved.attrs.get("changes"):
+            raise UserInputError(
+                f"cannot resume {str(self.source)!r}: its simulation was changed while "
+                "it ran (the history lists the changes), so its configuration no longer "
+                "describes it; start a new run from its final state with --initial-state"
+            )
+        sim = Simulation(config, state=saved.checkpoint)
+        _check_extends(config, sim, self.source)
+        meta = saved.checkpoint_meta
+        self.sampler.trigger.index = int(meta["next_sample"])
+        if self.snapshot_writer is not None:
+            self.snapshot_writer.trigger.index = int(meta["next_snapshot"])
+        history = [h for h in saved.attrs.get("history") or []
+                   if h.get("action") != "change"]  # the changes are kept apart
+        if not history:  # a file from before the history: its writer as far as known
+            history = [{"action": "start", "package_version": saved.package_version,
+                        "command": None}]
+        if saved.package_version != __version__:
+            log.warning("%s was written by granular_clock %s; continuing it with %s "
+                        "(recorded in its history)", self.source, saved.package_version,
+                        __version__)
+        history.append(history_entry("fork" if self.forking else "resume",
+                                     command=self.command, sim=sim,
+                                     source=self.source if self.forking else None))
+        self.changes = list(saved.attrs.get("changes") or [])
         self.sim = sim
         self.history = history
+        return sim
+
+    # -- the operations' state in the checkpoint ----------------------------------------
+    def _keyed_operations(self) -> list[tuple[str, Any]]:
+        """The operations whose state a checkpoint keeps (all but the sampler and the
+        snapshot writer, whose places are in the commit record), each with its key:
+        its ``repr`` (type, function name, trigger) and its rank among equals."""
+        seen: dict[str, int] = {}
+        out = []
         for op in self.operations:
             if op is self.sampler or op is self.snapshot_writer:
                 continue
-            skip = getattr(op.trigger, "skip_to", None)
-            if skip is not None and self.source is not None:
-                skip(sim.time)
-        self._shapes = self._observable_shapes()
-        if self.path is not None:
-            self._open_writer(prefix)
+            name = repr(op)
+            rank = seen.get(name, 0)
+            seen[name] = rank + 1
+            out.append((f"{name}#{rank}", op))
+        return out
 
-    def _prefix(self, saved: Any, sim: Simulation) -> dict[str, Any]:
-        """The committed content of the run being resumed, for the new file."""
+    def _operations_text(self) -> bytes:
+        try:
+            states = {key: op.state() for key, op in self._keyed_operations()}
+            # stateless ones (wall-clock, every call: the checkpointer, progress) left out
+            states = {key: state for key, state in states.items() if state}
+            return json.dumps(states, sort_keys=True).encode()
+        except (TypeError, ValueError) as exc:
+            raise UserInputError(f"an operation's state() is not JSON ({exc})") from None
+
+    def _operations_array(self) -> np.ndarray:
+        """The operations' states (JSON) as the checkpoint's ``operations`` array:
+        uint8, zero-padded to a size fixed when the file is made."""
+        text = self._operations_text()
+        if self._operations_bytes is None:
+            self._operations_bytes = OPERATIONS_STATE_BYTES * (
+                1 + (4 * len(text)) // OPERATIONS_STATE_BYTES)
+        if len(text) > self._operations_bytes:
+            raise OutputError(
+                f"cannot write the run file {str(self.path)!r}: the operations' state "
+                f"({len(text)} bytes of JSON) outgrew its {self._operations_bytes} bytes")
+        out = np.zeros(self._operations_bytes, dtype=np.uint8)
+        out[: len(text)] = np.frombuffer(text, dtype=np.uint8)
+        return out
+
+    def _restore_operations(self, saved: Any, sim: Simulation) -> None:
+        """Each operation gets the state the source's checkpoint saved for it (matched
+        by key); one without (added on this resume, or a file from before the
+        states were saved) starts at the resume (``Trigger.resume_at``)."""
+        array = saved.checkpoint.get(OPERATIONS_STATE)
+        states: dict[str, Any] = {}
+        if array is not None:
+            try:
+                states = json.loads(bytes(np.asarray(array, dtype=np.uint8)).rstrip(b"\0"))
+            except ValueError as exc:
+                raise FileFormatError(f"run file '{self.source}': its checkpoint's "
+                                      f"operations state is damaged ({exc})") from None
+        for key, op in self._keyed_operations():
+            if key in states:
+                op.restore(states[key])
+            else:
+                op.trigger.resume_at(sim.time, sim.collisions)
+
+    def _prefix(self, saved: Any, sim: Simulation, f: Any) -> dict[str, Any]:
+        """The committed content of the run being resumed, for the new file, read from
+        the source's open file ``f`` at the commit ``saved`` was read at."""
         n = saved.n_samples
         series = dict(saved.timeseries)
         series.pop("event_kinds", None)
@@ -553,13 +690,23 @@ class Run:
                 shape = self._observable_shape(o)
                 series[o.name] = np.full((n, *shape), np.nan if np.dtype(o.dtype).kind == "f"
                                          else 0, dtype=o.dtype)
-        snapshots = saved.snapshots if self.snapshot_writer is not None else None
-        n_frames = 0 if snapshots is None else len(snapshots["t"])
+        snapshots = None
+        if self.snapshot_writer is not None and saved.snapshots is not None:
+            snapshots = _OpenSnapshots(f["snapshots"], int(saved.snapshots.frames))
+        n_frames = 0 if snapshots is None else snapshots.frames
         meta = saved.checkpoint_meta
-        from granular_clock.io.crossings import read_crossings
+        crossings = None
+        if "crossings" in f:
+            from granular_clock.io.crossings import includes_pending, read_rows
+            from granular_clock.md.crossings import concat_records
 
+            crossings = read_rows(f, int(meta.get("n_crossings", 0)))
+            if not includes_pending(f):  # a file of rows recorded only: add the pending
+                crossings = concat_records(crossings, sim.pending_crossings())
+            # written now (complete up to the checkpoint): not again when recorded
+            self._committed_pending = sim.pending_crossings()
         return {
-            "crossings": read_crossings(self.source, pending=False),
+            "crossings": crossings,
             "timeseries": series,
             "snapshots": snapshots,
             "checkpoint": saved.checkpoint,
@@ -603,7 +750,8 @@ class Run:
                 self.path, config=self.config, series=series, sizes=sizes,
                 event_kinds=list(EVENT_KINDS),
                 static={"diameter": sim.diameter, "mass": sim.mass, "species": sim.species},
-                template=sim.state_dict(), extra_attrs={"history": self.history},
+                template={**sim.state_dict(), OPERATIONS_STATE: self._operations_array()},
+                extra_attrs={"history": self.history},
                 prefix=prefix,
             )
         except OSError as exc:
@@ -625,7 +773,14 @@ class Run:
             rows = self.sampler.drain(self._shapes)
             frames = (self.snapshot_writer.drain(self.config.n_discs)
                       if self.snapshot_writer is not None else None)
-            crossings = sim.take_crossings()
+            # the crossings recorded since the last commit and those pending now
+            # (found from the state, no flight advanced): the file's record is then
+            # complete up to this commit, its rows in time order whatever the moments
+            # of the commits; the pending rows written here are dropped when the
+            # engine records them (md/crossings.py, rows_to_commit)
+            pending = sim.pending_crossings()
+            crossings = rows_to_commit(sim.take_crossings(), pending, self._committed_pending)
+            state = {**sim.state_dict(), OPERATIONS_STATE: self._operations_array()}
             writer.ensure_space(writer.commit_bytes(rows, frames)
                                 + sum(a.nbytes for a in crossings.values()))
             writer.append_samples(rows)
@@ -638,18 +793,21 @@ class Run:
                              if self.snapshot_writer is not None else 0)
             if complete:
                 final = {**sim.snapshot(), "t": sim.time}
-                writer.finish(sim.state_dict(), final, next_sample=self.sampler.trigger.index,
+                writer.finish(state, final, next_sample=self.sampler.trigger.index,
                               next_snapshot=next_snapshot, stopped_by=stopped_by,
                               final_collisions=sim.collisions)
             else:
-                writer.checkpoint(sim.state_dict(), sim.snapshot(),
+                writer.checkpoint(state, sim.snapshot(),
                                   next_sample=self.sampler.trigger.index,
                                   next_snapshot=next_snapshot, final_collisions=sim.collisions)
         except OSError as exc:
+            kept = ("its last checkpoint is kept" if self._has_checkpoint else
+                    "it holds no checkpoint yet (nothing to resume: start the run again)")
             raise OutputError(
-                f"cannot write the run file {str(self.path)!r} ({exc.strerror or exc}); "
-                "its last checkpoint is kept"
+                f"cannot write the run file {str(self.path)!r} ({exc.strerror or exc}); {kept}"
             ) from exc
+        self._committed_pending = pending
+        self._has_checkpoint = True
 
     def _loop(self) -> RunResult:
 
@@ -826,8 +984,9 @@ def simulate(
     handle_signals : bool
         Catch SIGINT/SIGTERM, save a checkpoint, then raise :class:`RunInterrupted`.
     overwrite : bool
-        Whether a new run may replace an existing ``out`` (the command line's
-        ``--overwrite``; ``True`` for the Python API).
+        Whether a new run (or a fork) may replace an existing ``out``, and a
+        resume in place a read-only one (the command line's ``--overwrite``;
+        ``True`` for the Python API).
     command : str, optional
         Command line recorded in the file's history (default: this process's).
     operations : sequence of Operation

@@ -10,8 +10,13 @@ flights are lazy, so stopping does not change the trajectory); collision trigger
 at exactly every ``k``-th collision; wall-clock triggers at the first return from
 the engine after ``s`` seconds (the engine returns at least every ~0.1 s).
 
-The state of a simulated-time trigger (its next index) is saved in checkpoints,
-so a resumed run fires on the same grid.
+Every trigger's state (:meth:`Trigger.state`: a simulated-time trigger's next
+index, a collision trigger's next count) is saved with each checkpoint of the run
+file, and restored (:meth:`Trigger.restore`) when the run is resumed, so a
+resumed run fires exactly where the uninterrupted one does (never twice at the
+resume point).  A trigger without a saved state (an operation added only on
+resume, or a file from before the states were saved) starts at the resume with
+:meth:`Trigger.resume_at`.
 """
 
 from __future__ import annotations
@@ -48,7 +53,12 @@ class Trigger:
     def reset_wall(self, wall: float) -> None:
         """Start wall-clock counting at ``wall`` (the run's start)."""
 
+    def resume_at(self, time: float, collisions: int) -> None:
+        """Start in a run resumed at ``time`` and ``collisions`` without a saved
+        state: at the first firing at or after that moment."""
+
     def state(self) -> dict[str, Any]:
+        """What a checkpoint keeps (JSON-able numbers), for :meth:`restore`."""
         return {}
 
     def restore(self, state: dict[str, Any]) -> None:
@@ -90,6 +100,9 @@ class Periodic(Trigger):
         to a run already under way)."""
         self.index = max(self.index, int(math.ceil((time - self.phase) / self.dt)))
 
+    def resume_at(self, time: float, collisions: int) -> None:
+        self.skip_to(time)
+
     def state(self) -> dict[str, Any]:
         return {"index": self.index}
 
@@ -117,6 +130,10 @@ class EveryCollisions(Trigger):
 
     def fired(self, time: float, collisions: int, wall: float) -> None:
         self.next = (collisions // self.k + 1) * self.k
+
+    def resume_at(self, time: float, collisions: int) -> None:
+        """The first multiple of ``k`` at or after ``collisions`` (not 0)."""
+        self.next = max(self.next, -(-int(collisions) // self.k) * self.k)
 
     def state(self) -> dict[str, Any]:
         return {"next": self.next}
