@@ -107,3 +107,28 @@ def test_sigkill_during_writes_leaves_a_readable_file(tmp_path):
         assert run.attrs["iteration"] >= 0
     # The killed writer may leave its own temporary file, never a damaged target.
     assert all(p.name.startswith(".run.h5.tmp-") for p in tmp_path.iterdir() if p != path)
+
+
+def test_the_next_write_removes_the_temporary_files_of_dead_writers(tmp_path):
+    """A writer killed during its write leaves ``.<name>.tmp-<pid>``; the next atomic
+    write of the same file removes it, and leaves a live writer's, this process's
+    and other files' temporaries alone."""
+    from granular_clock.io.atomic import atomic_write
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    alive = subprocess.Popen([sys.executable, "-c", "import sys; sys.stdin.read()"],
+                             stdin=subprocess.PIPE)
+    try:
+        names = [f".out.bin.tmp-{dead.pid}", f".out.bin.tmp-{alive.pid}",
+                 f".other.bin.tmp-{dead.pid}", ".out.bin.tmp-notapid"]
+        for name in names:
+            (tmp_path / name).write_bytes(b"left")
+        with atomic_write(tmp_path / "out.bin") as tmp:
+            tmp.write_bytes(b"new")
+        assert (tmp_path / "out.bin").read_bytes() == b"new"
+        assert sorted(p.name for p in tmp_path.iterdir() if p.name != "out.bin") == sorted(
+            names[1:])
+    finally:
+        alive.stdin.close()
+        alive.wait()
