@@ -113,10 +113,11 @@ WRITER = textwrap.dedent("""
 
 def test_a_fork_of_a_running_writer_reads_one_committed_prefix(tmp_path, monkeypatch):
     source, fork = tmp_path / "w.h5", tmp_path / "fork.h5"
+    config = box(duration=40.0, snapshot_interval=1.0)
     env = {**os.environ, "PYTHONPATH": SRC + os.pathsep + os.environ.get("PYTHONPATH", "")}
     writer = subprocess.Popen(
         [sys.executable, "-c", WRITER, "simulate", *FLAGS, "--duration", "60",
-         "--checkpoint-interval", "1e-6", "--out", str(source)],
+         "--snapshot-interval", "1", "--checkpoint-interval", "1e-6", "--out", str(source)],
         stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=env)
 
     def commits(k: int) -> None:
@@ -144,14 +145,14 @@ def test_a_fork_of_a_running_writer_reads_one_committed_prefix(tmp_path, monkeyp
         monkeypatch.setattr(appender_module, "read_commit", read_commit)
         with h5py.File(source, "r", swmr=True) as f:  # the writer is still running
             assert not f.attrs.get("complete")
-        forked = simulate(box(duration=40.0), out=fork, resume=source, handle_signals=False)
+        forked = simulate(config, out=fork, resume=source, handle_signals=False)
         monkeypatch.undo()
     finally:
         writer.stdin.close()
         writer.wait(timeout=600)
         writer.stdout.close()
     assert writer.returncode == 0
-    reference = simulate(box(duration=40.0), out=tmp_path / "ref.h5", handle_signals=False)
+    reference = simulate(config, out=tmp_path / "ref.h5", handle_signals=False)
     assert len(reference.crossings["t"]) > 50
     for key, value in reference.crossings.items():
         np.testing.assert_array_equal(read_crossings(fork)[key], value, err_msg=key)
@@ -160,6 +161,9 @@ def test_a_fork_of_a_running_writer_reads_one_committed_prefix(tmp_path, monkeyp
     for key, value in b.timeseries.items():
         if key != "event_kinds":
             np.testing.assert_array_equal(a.timeseries[key], value, err_msg=key)
+    assert len(b.snapshots["t"]) == 41
+    for key in ("t", "x", "y", "vx", "vy"):
+        np.testing.assert_array_equal(a.snapshots[key], b.snapshots[key], err_msg=key)
 
 
 # --------------------------------------------------------- 3. operations across a resume
