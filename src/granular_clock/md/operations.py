@@ -28,6 +28,12 @@ written and read back like the built-in ones without touching the engine::
 When several operations fire at the same moment they act in the order
 sampler, snapshot writer, user actions, checkpointer, progress (their
 ``priority``), so a checkpoint holds the sample just taken.
+
+Every checkpoint keeps each operation's :meth:`Operation.state` (its trigger's
+position) and a resumed run to which the same operations are added again
+restores them, so they fire as in the uninterrupted run.  A run writes only its
+own :class:`Sampler` and :class:`SnapshotWriter` to its file: ``Run.add``
+refuses one of the user's (add observables to the run's sampler instead).
 """
 
 from __future__ import annotations
