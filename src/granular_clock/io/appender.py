@@ -32,7 +32,9 @@ than wrong numbers.
 While the run goes on (or after it was killed) the file is marked as open for
 writing: :func:`granular_clock.io.read_run` opens it in SWMR-read mode; other
 programs can do the same (``h5py.File(path, "r", swmr=True)``).  A run that ends
-normally closes the file, which then opens in any HDF5 or netCDF-4 reader.
+normally closes the file, which then opens in any HDF5 (1.10 or later) or
+netCDF-4 reader: the object formats are bounded by :data:`LIBVER`.  (A killed
+file opens in others once ``h5clear -s`` has cleared its mark, on a copy.)
 Resuming or forking a run builds a new file from the source's committed prefix
 (one copy, written to a temporary name and renamed into place).
 """
@@ -67,6 +69,14 @@ from granular_clock.io.runfile import (
 
 #: Layout version of append-only files (``format_version`` root attribute).
 APPEND_FORMAT_VERSION = 2
+
+#: HDF5 object-format bounds of append-only files: the oldest that SWMR allows
+#: (``v110``: SWMR needs superblock version 3 and the 1.10 chunk indexes), and no
+#: newer, so that HDF5 1.10 and later (``h5dump``, ``ncdump`` of netCDF-C 4.7 and
+#: later, h5py >= 3.10 whatever HDF5 it was built with) read the file, whatever
+#: HDF5 writes it.  ``"latest"`` would let HDF5 2.0 write object formats that
+#: HDF5 1.10 to 1.14 refuse (``docs/install.md``).
+LIBVER = ("v110", "v110")
 
 #: Fields of ``/checkpoint/commit``.
 COMMIT_FIELDS = (
@@ -312,7 +322,7 @@ class RunAppender:
             data = prefix.get(part) or {}
             need += sum(np.asarray(data[k]).nbytes for k in data)
         self._check_free(self.path, need)
-        self._f = h5py.File(tmp, "w", libver="latest")
+        self._f = h5py.File(tmp, "w", libver=LIBVER)
         try:
             self._build(config, series, sizes, event_kinds, static, template, extra_attrs,
                         prefix)
