@@ -58,3 +58,46 @@ def test_extra_series_and_empty_runs_open(tmp_path, small_config, make_run_data)
     ds = open_timeseries(path)
     assert ds.sizes["t"] == 0
     assert ds["profile"].dims == ("t", "profile_dim1")
+
+
+def test_open_run_works_in_with_and_gives_its_time_series_to_xarray(run_file, run_kwargs):
+    """``with open_run(p) as run:`` and ``run.to_xarray()``: the dataset of
+    :func:`open_timeseries` (dimensions, coordinates, values, CF attributes),
+    made from the rows in memory; no file handle is held meanwhile."""
+    import h5py
+
+    from granular_clock import open_run
+
+    with open_run(run_file) as run:
+        ds = run.to_xarray()
+        with h5py.File(run_file, "r+"):  # refused if the reader had kept it open
+            pass
+    ref = open_timeseries(run_file)
+    assert dict(ds.sizes) == dict(ref.sizes)
+    assert set(ds.data_vars) == set(ref.data_vars)
+    assert set(ds.coords) == set(ref.coords)
+    for name in [*ref.data_vars, *ref.coords]:
+        assert ds[name].dims == ref[name].dims, name
+        np.testing.assert_array_equal(ds[name].values, ref[name].values, err_msg=name)
+        for key in ("units", "long_name", "axis"):
+            assert ds[name].attrs.get(key) == ref[name].attrs.get(key), (name, key)
+    assert "t" in ds.indexes
+    np.testing.assert_array_equal(ds["n_left"].sel(species="big").values,
+                                  run_kwargs["timeseries"]["n_left"][:, 1])
+    assert ds.attrs["config"] == run.config.to_json()
+    assert ds.attrs["complete"] == 0
+
+
+def test_to_xarray_of_a_run_read_lazily_and_of_an_empty_run(tmp_path, small_config,
+                                                            make_run_data):
+    from granular_clock.io import read_run
+
+    kwargs = make_run_data(small_config, n_samples=0, n_frames=0)
+    kwargs["timeseries"]["profile"] = np.zeros((0, 3))
+    path = tmp_path / "run.h5"
+    write_run(path, **kwargs)
+    with read_run(path, load_snapshots=False) as run:
+        ds = run.to_xarray()
+    assert ds.sizes["t"] == 0
+    assert ds["profile"].dims == ("t", "profile_dim1")
+    assert list(ds["kind"].values) == kwargs["timeseries"]["event_kinds"]

@@ -217,10 +217,83 @@ class RunData:
         """Number of time-series samples."""
         return int(np.shape(self.timeseries["t"])[0])
 
+    def __enter__(self) -> RunData:
+        """``with open_run(path) as run:``.  :func:`read_run` has read what the
+        run holds and closed the file already (snapshots read with
+        ``load_snapshots=False`` open it for each field they read), so nothing
+        is left to close: the block only scopes the run, and the file may be
+        written by others meanwhile."""
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        return None
+
+    def to_xarray(self) -> xarray.Dataset:
+        """The time series as an :class:`xarray.Dataset`, made from the rows in
+        memory, as :func:`open_timeseries` gives them from the file: dimension
+        ``t`` (an index coordinate, the T axis for cf_xarray), ``species``,
+        ``side``, ``compartment`` and ``kind`` with their labels, CF ``units``
+        (pint syntax) and ``long_name`` on every variable of the layout; other
+        series with their own axes ``<name>_dim<k>`` (without units: the file's
+        are in :func:`open_timeseries`).  Attributes: ``config`` (JSON),
+        ``package_version`` and ``complete`` (0/1)."""
+        return timeseries_dataset(self.timeseries, self.config, attrs={
+            "config": self.config.to_json(), "package_version": self.package_version,
+            "complete": int(self.complete)})
+
     def _repr_html_(self) -> str:
         from granular_clock.notebook import run_html
 
         return run_html(self)
+
+
+def timeseries_dataset(timeseries: Mapping[str, Any], config: SimulationConfig, *,
+                       attrs: Mapping[str, Any] | None = None) -> xarray.Dataset:
+    """Time series in memory (``t`` [S], the series of :data:`TIMESERIES_LAYOUT`,
+    others with the sample axis first, ``event_kinds``) as the
+    :class:`xarray.Dataset` that :func:`open_timeseries` reads from a file (see
+    :meth:`RunData.to_xarray`)."""
+    import xarray as xr
+
+    from granular_clock.io.conventions import cf_dataset
+
+    # the label dimensions of the file's /timeseries (kind only with events),
+    # with the descriptions the writers give them
+    labels = _labels(config, list(timeseries.get("event_kinds") or ()))
+    coords: dict[str, Any] = {"t": ("t", np.asarray(timeseries["t"]))}
+    for dim, (values, description) in labels.items():
+        if dim != "kind" or "event_kinds" in timeseries:
+            coords[dim] = (dim, values, {"description": description})
+    data = {}
+    for key, value in timeseries.items():
+        if key in ("t", "event_kinds"):
+            continue
+        value = np.asarray(value)
+        if key in TIMESERIES_LAYOUT:
+            dims = ("t", *TIMESERIES_LAYOUT[key][0][1:])
+            var_attrs = {"units": TIMESERIES_LAYOUT[key][2],
+                         "description": TIMESERIES_LAYOUT[key][3]}
+        else:
+            dims = ("t", *(f"{key}_dim{k}" for k in range(1, value.ndim)))
+            var_attrs = {}
+        data[key] = xr.Variable(dims, value, var_attrs)
+    dataset = xr.Dataset(data, coords=coords, attrs=dict(attrs or {}))
+    units, description = TIMESERIES_LAYOUT["t"][2:]
+    dataset["t"].attrs.update(units=units, description=description)
+    return cf_dataset(dataset)
+
+
+def _labels(config: SimulationConfig, event_kinds: list[str]
+            ) -> dict[str, tuple[list[str], str]]:
+    """The label dimensions of ``/timeseries``: name -> (labels, description)."""
+    return {
+        "species": ([s.name for s in config.species], "species names"),
+        "side": (list(SIDES), "box: L = left (x < W/2), R = right (x > W/2)"),
+        "compartment": ([str(k) for k in range(config.n_compartments)],
+                        "compartment, 0 = leftmost: the regions between consecutive "
+                        f"partition positions {list(config.boundaries)}"),
+        "kind": (list(event_kinds), "event kinds"),
+    }
 
 
 # ---------------------------------------------------------------------------- writing
