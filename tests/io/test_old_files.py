@@ -128,7 +128,8 @@ def test_the_killed_old_file_reads_live_and_resumes_onto_the_uninterrupted_run(o
     with xr.open_dataset(killed, group="timeseries", engine="netcdf4") as ds:
         assert "t" in ds.indexes and ds["t"].attrs["axis"] == "T"
     with h5py.File(killed, "r") as f:
-        assert f.attrs["Conventions"] == "CF-1.10" and f.attrs["format_version"] == 2
+        # (format_version 3: with the checksum of what defines the system)
+        assert f.attrs["Conventions"] == "CF-1.10" and f.attrs["format_version"] == 3
     with xr.open_dataset(killed, group="snapshots", engine="netcdf4") as snaps:
         np.testing.assert_array_equal(snaps["species"].values, whole.final["species"])
 
@@ -164,3 +165,25 @@ def test_stamping_an_old_file_brings_it_to_the_new_layout_unchanged(old, name, t
         snaps = xr.open_dataset(path, group="snapshots", engine="h5netcdf")
     with snaps:
         np.testing.assert_array_equal(snaps["x"]["diameter"].values, before["final/diameter"])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_an_old_file_without_the_checksum_reads_with_one_warning(old, name, tmp_path, caplog):
+    """Files of format_version 1 and 2 have no checksum of their configuration
+    (``tests/io/test_integrity.py``): read, never refused, with one warning line
+    naming the file, once however many times the file is opened."""
+    import logging
+
+    from granular_clock.cli import main
+
+    path = tmp_path / f"{name}.h5"
+    shutil.copy(old[name], path)
+    with caplog.at_level(logging.WARNING, logger="granular_clock"):
+        run = read_run(path)
+        read_run(path, load_snapshots=False).snapshots["x"]
+        open_timeseries(path)
+        assert main(["info", str(path)]) == 0
+    warned = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+    assert len(warned) == 1, warned
+    assert str(path) in warned[0] and "checksum" in warned[0] and "\n" not in warned[0]
+    assert run.n_samples == (5 if name == "old_format2_killed" else 7)

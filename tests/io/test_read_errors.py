@@ -106,8 +106,14 @@ def test_missing_group(run_file):
 
 
 def test_bad_config_attribute(run_file):
+    from granular_clock.io.runfile import seal_static
+
     with h5py.File(run_file, "r+") as f:
         f.attrs["config"] = '{"gamma": 0.5, "colour": "red"}'
+    # changed after the checksum was made: damaged (tests/io/test_integrity.py)
+    _refused(run_file, "do not match their checksum")
+    with h5py.File(run_file, "r+") as f:  # as its writer had written it
+        f.attrs["static_crc"] = seal_static(f)
     _refused(run_file, "bad 'config' attribute")
 
 

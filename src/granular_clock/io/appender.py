@@ -14,7 +14,8 @@ mode starts, and the checkpoint in two slots:
                               final_x, final_y, final_vx, final_vy [N]
     /checkpoint/commit        int64 [COMMIT_FIELDS]: which slot holds the last
                               good checkpoint, how many samples and snapshots it
-                              covers, checksums
+                              covers, checksums (of the slot, of what defines
+                              the system, of the record)
 
 A checkpoint appends the rows made since the last one, writes the engine state
 into the slot *not* named by the commit record, flushes, and only then rewrites
@@ -26,8 +27,10 @@ rows that all exist; rows written after the last commit are ignored by
 :func:`granular_clock.io.read_run` and made again, bit for bit, on resume.
 
 Every chunked dataset carries HDF5's Fletcher-32 checksum, and the commit record
-the CRC-32 of its slot, so bytes damaged on disk give a clear read error rather
-than wrong numbers.
+the CRC-32 of its slot and of the pieces that define the system (the
+configuration's attributes, the per-disc constants, the axes' labels:
+:func:`granular_clock.io.runfile.seal_static`), so bytes damaged on disk give a
+clear read error rather than wrong numbers or a resume with the wrong physics.
 
 While the run goes on (or after it was killed) the file is marked as open for
 writing: :func:`granular_clock.io.read_run` opens it in SWMR-read mode; other
@@ -65,10 +68,14 @@ from granular_clock.io.runfile import (
     _attach,
     _label_dimension,
     _prepare_root_attrs,
+    seal_static,
 )
 
-#: Layout version of append-only files (``format_version`` root attribute).
-APPEND_FORMAT_VERSION = 2
+#: Layout version of append-only files (``format_version`` root attribute): 3
+#: since the commit record holds the checksum of the pieces that define the
+#: system (``static_crc``, :func:`granular_clock.io.runfile.seal_static`); 2
+#: before.
+APPEND_FORMAT_VERSION = 3
 
 #: HDF5 object-format bounds of append-only files: the oldest that SWMR allows
 #: (``v110``: SWMR needs superblock version 3 and the 1.10 chunk indexes), and no
@@ -91,12 +98,19 @@ COMMIT_FIELDS = (
     "final_collisions",
     "n_changes",       # committed rows of /changes
     "n_crossings",     # committed rows of every /crossings dataset
+    "static_crc",      # CRC-32 of what defines the system (runfile.seal_static)
     "commit_crc",      # CRC-32 of the fields above
 )
 _C = {name: k for k, name in enumerate(COMMIT_FIELDS)}
+#: The commit record of format_version 2 (no ``static_crc``).
+COMMIT_FIELDS_BEFORE_STATIC = tuple(f for f in COMMIT_FIELDS if f != "static_crc")
 #: The commit record of files written before the crossing record (no
 #: ``n_crossings``): read as such, with ``n_crossings = 0``.
-COMMIT_FIELDS_BEFORE_CROSSINGS = tuple(f for f in COMMIT_FIELDS if f != "n_crossings")
+COMMIT_FIELDS_BEFORE_CROSSINGS = tuple(f for f in COMMIT_FIELDS_BEFORE_STATIC
+                                       if f != "n_crossings")
+#: The layouts of the commit record by their number of fields.
+_COMMIT_LAYOUTS = {len(names): names for names in
+                   (COMMIT_FIELDS, COMMIT_FIELDS_BEFORE_STATIC, COMMIT_FIELDS_BEFORE_CROSSINGS)}
 
 #: Final-state columns kept in each checkpoint slot (positions at the checkpoint).
 SLOT_FINAL = ("x", "y", "vx", "vy")
@@ -181,10 +195,8 @@ def read_commit(f: h5py.File) -> dict[str, int] | None:
     if f.swmr_mode:  # a file being written: see the writer's latest commit
         record.refresh()
     fields = np.asarray(record[()], dtype=np.int64)
-    names = (COMMIT_FIELDS if fields.shape == (len(COMMIT_FIELDS),)
-             else COMMIT_FIELDS_BEFORE_CROSSINGS)
-    if (fields.shape != (len(names),)
-            or _commit_crc(fields) != int(fields[-1])):
+    names = _COMMIT_LAYOUTS.get(fields.shape[0]) if fields.ndim == 1 else None
+    if names is None or _commit_crc(fields) != int(fields[-1]):
         raise ValueError("its checkpoint commit record is damaged (checksum mismatch)")
     out = {name: int(fields[k]) for k, name in enumerate(names)}
     out.setdefault("n_crossings", 0)
@@ -488,6 +500,11 @@ class RunAppender:
                     name, data=array, chunks=array.shape if array.size else None,
                     fletcher32=bool(array.size))
             self._slots.append(datasets)
+        # CF attributes and the per-disc constants of /snapshots, before SWMR
+        # mode (which allows no new objects or attributes); then the checksum of
+        # what defines the system, which every commit record carries
+        stamp_conventions(f)
+        self.static_crc = seal_static(f)
         record = ck.create_dataset("commit", shape=(len(COMMIT_FIELDS),), dtype=np.int64,
                                    chunks=(len(COMMIT_FIELDS),))
         record.attrs["fields"] = json.dumps(list(COMMIT_FIELDS))
@@ -506,9 +523,6 @@ class RunAppender:
             self._write_commit(0, commit["next_sample"], commit["next_snapshot"], state, 0, 0)
         else:  # generation 0, slot -1: no checkpoint yet
             self._write_commit(-1, 0, 0, {}, 0, 0)
-        # CF attributes and the per-disc constants of /snapshots, before SWMR
-        # mode (which allows no new objects or attributes)
-        stamp_conventions(f)
 
     # -- writing -----------------------------------------------------------------------
     def ensure_space(self, nbytes: int) -> None:
@@ -583,6 +597,7 @@ class RunAppender:
         fields[_C["final_collisions"]] = final_collisions
         fields[_C["n_changes"]] = self.n_changes
         fields[_C["n_crossings"]] = self.n_crossings
+        fields[_C["static_crc"]] = self.static_crc
         fields[_C["commit_crc"]] = _commit_crc(fields)
         self._commit[...] = fields
 

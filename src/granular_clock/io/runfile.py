@@ -37,6 +37,8 @@ energies (and temperatures) in ``m g sigma1``.
 from __future__ import annotations
 
 import json
+import logging
+import zlib
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from datetime import UTC, datetime
@@ -58,10 +60,15 @@ if TYPE_CHECKING:  # pragma: no cover
 #: Value of the root attribute ``format`` of every run file.
 FORMAT = "granular_clock.run"
 #: Newest layout version this code reads; files with a larger one are refused.
-#: :func:`write_run` writes version 1 (the whole file at once); append-only
-#: files (:mod:`granular_clock.io.appender`) are version 2.
-FORMAT_VERSION = 2
-WHOLE_FILE_FORMAT_VERSION = 1
+#: Both writers write version 3: :func:`write_run` (the whole file at once) and
+#: the append-only files (:mod:`granular_clock.io.appender`), told apart by
+#: ``/checkpoint/commit``.  Version 3 adds the checksum of the pieces that define
+#: the system (:func:`seal_static`); files of version 1 (``write_run``) and 2
+#: (append-only) of earlier versions have none and are read with a warning.
+FORMAT_VERSION = 3
+WHOLE_FILE_FORMAT_VERSION = 3
+#: The first format version with the checksum of :func:`seal_static`.
+STATIC_CRC_FORMAT_VERSION = 3
 
 UNITS = {
     "length": "sigma1 (small-disc diameter)",
@@ -157,7 +164,22 @@ _RESERVED_ROOT_ATTRS = (
     "species_names",
     "created",
     "json_attrs",
+    "checksum_covers",
+    "static_crc",
 )
+
+#: Datasets that define the system, covered by the checksum where the file has
+#: them: the per-disc constants and the labels of the time series' axes.
+STATIC_DATASETS = (
+    "final/species", "final/diameter", "final/mass",
+    "snapshots/species", "snapshots/diameter",
+    "timeseries/species", "timeseries/side", "timeseries/compartment", "timeseries/kind",
+)
+#: Root attributes that define the system (with every scalar copy of a config
+#: field, ``gamma``, ``floor_amplitude``, ...): what the run is and its physics.
+STATIC_ROOT_ATTRS = ("format", "format_version", "config", "species_names", "units")
+
+log = logging.getLogger("granular_clock.io")
 
 
 @dataclass
@@ -381,6 +403,7 @@ def write_run(
             if prepared_checkpoint is not None:
                 _write_checkpoint(f, prepared_checkpoint, meta_json)
             stamp_conventions(f)
+            f.attrs["static_crc"] = np.int64(seal_static(f))
 
 
 def _prepare_root_attrs(
@@ -690,6 +713,104 @@ def _write_checkpoint(
         group.create_dataset(key, data=array)
 
 
+# ------------------------------------------------------------------ the static checksum
+
+
+def static_items(f: h5py.File) -> list[str]:
+    """What :func:`seal_static` covers in ``f``: the root attributes of
+    :data:`STATIC_ROOT_ATTRS` and the scalar copies of the config fields
+    (``"/@gamma"``...), the ``kinds`` of ``/timeseries/events``
+    (``"/timeseries/events@kinds"``) and the datasets of :data:`STATIC_DATASETS`
+    the file has (``"/final/species"``...)."""
+    config_keys = set(json.loads(_decode(f.attrs["config"])))
+    names = [*STATIC_ROOT_ATTRS, *sorted(config_keys & set(f.attrs) - set(STATIC_ROOT_ATTRS))]
+    items = [f"/@{name}" for name in names if name in f.attrs]
+    if "timeseries/events" in f:
+        items.append("/timeseries/events@kinds")
+    items.extend(f"/{name}" for name in STATIC_DATASETS if name in f)
+    return items
+
+
+def seal_static(f: h5py.File) -> int:
+    """Write the root attribute ``checksum_covers`` (JSON list of
+    :func:`static_items`) into a run file being written and return the CRC-32
+    of those pieces (:func:`static_crc`).  The writers store it: the
+    append-only file in its commit record (field ``static_crc``, itself under
+    the record's own CRC), :func:`write_run` as the root attribute
+    ``static_crc``."""
+    f.attrs["checksum_covers"] = json.dumps(static_items(f))
+    return static_crc(f)
+
+
+def _value_bytes(value: Any) -> bytes:
+    """The bytes of an attribute or dataset value as h5py reads it (the same for
+    the writer, which reads back what it wrote, and every later reader)."""
+    if isinstance(value, str):
+        return b"s" + value.encode("utf-8", "surrogateescape")
+    if isinstance(value, bytes):
+        return b"b" + bytes(value)
+    array = np.asarray(value)
+    if array.dtype.kind == "O":  # variable-length strings
+        return b"o" + b"\0".join(v.encode("utf-8", "surrogateescape") if isinstance(v, str)
+                                  else bytes(v) for v in array.ravel())
+    return (b"n" + array.dtype.str.encode() + repr(array.shape).encode()
+            + np.ascontiguousarray(array).tobytes())
+
+
+def static_crc(f: h5py.File) -> int:
+    """CRC-32 of the list ``checksum_covers`` and of every piece it names, as
+    stored.  Raises ``KeyError`` or ``ValueError`` if a piece is missing or
+    unreadable."""
+    covers = _decode(f.attrs["checksum_covers"])
+    crc = zlib.crc32(b"checksum_covers\0" + _value_bytes(covers))
+    for item in json.loads(covers):
+        path, _, name = str(item).partition("@")
+        if name:
+            value = (f if path == "/" else f[path]).attrs[name]
+        else:
+            value = f[path][()]
+        crc = zlib.crc32(str(item).encode() + b"\0" + _value_bytes(value), crc)
+    return crc
+
+
+#: Paths already warned about by :func:`_check_static` (one warning a file).
+_WARNED: set[str] = set()
+
+
+def _check_static(f: h5py.File, path: Path) -> None:
+    """Refuse a file whose static pieces do not match their checksum; warn once
+    about a file of a version before the checksum (it cannot be checked)."""
+    version = _decode(f.attrs.get("format_version"))
+    if version < STATIC_CRC_FORMAT_VERSION:
+        key = str(path.resolve())
+        if key not in _WARNED:
+            _WARNED.add(key)
+            log.warning("run file '%s' is of format_version %s, without the checksum of "
+                        "its configuration: damage to it cannot be detected", path, version)
+        return
+    for group in ("timeseries", "final"):
+        if group not in f:
+            raise FileFormatError(f"run file '{path}' has no '{group}' group")
+    from granular_clock.io.appender import read_commit
+
+    try:
+        commit = read_commit(f)
+        expected = (int(commit["static_crc"]) if commit is not None
+                    else int(_decode(f.attrs["static_crc"])))
+    except (KeyError, ValueError, TypeError, OSError, RuntimeError) as exc:
+        raise FileFormatError(f"run file '{path}' is damaged: no good checksum of its "
+                              f"configuration ({exc})") from exc
+    try:
+        actual = static_crc(f)
+    except (KeyError, ValueError, TypeError, OSError, RuntimeError) as exc:
+        raise FileFormatError(f"run file '{path}' is damaged: its configuration cannot "
+                              f"be checked against its checksum ({exc})") from exc
+    if actual != expected:
+        raise FileFormatError(
+            f"run file '{path}' is damaged: its configuration, species or layout do not "
+            "match their checksum (static_crc)")
+
+
 # ---------------------------------------------------------------------------- reading
 
 
@@ -723,6 +844,7 @@ def _open(path: Path) -> h5py.File:
         ) from exc
     try:
         _check_format(f, path)
+        _check_static(f, path)
     except BaseException:
         f.close()
         raise
