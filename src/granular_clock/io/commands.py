@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -110,6 +111,56 @@ def box_summary(config: Any) -> dict[str, Any]:
     return out
 
 
+def json_safe(value: Any) -> Any:
+    """``value`` with every float that is not finite (NaN, infinities) replaced
+    by ``None``, so that ``json.dumps(..., allow_nan=False)`` writes strict JSON
+    (``null``, never the ``NaN`` token that JSON does not have)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {key: json_safe(item) for key, item in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(item) for item in value]
+    return value
+
+
+def print_json(value: Any) -> None:
+    """Print ``value`` as strict JSON (:func:`json_safe`), indented, keys sorted."""
+    print(json.dumps(json_safe(value), indent=2, sort_keys=True, allow_nan=False))
+
+
+def history_line(entry: Mapping[str, Any]) -> str:
+    """One entry of a run file's history as ``info`` prints it: a writer
+    (``start``, ``resume``, ``fork``: when, package version, command line) or a
+    change made to the running simulation (``change``: at which ``t`` and
+    collision count, what was set to what, by whom)."""
+    if entry.get("action") == "change":
+        rest = {k: v for k, v in entry.items()
+                if k not in ("action", "t", "collisions", "set", "value", "by")}
+        what = (f"change {entry['set']} = {_format_value(entry.get('value'))}"
+                if "set" in entry else "change")
+        if rest:
+            what += " " + ", ".join(f"{k} = {_format_value(v)}" for k, v in rest.items())
+        at = (f"t = {_format_number(_as_float(entry.get('t')))} "
+              f"({entry.get('collisions', '?')} collisions)")
+        by = f" by {entry['by']}" if entry.get("by") else ""
+        return f"{at}: {what}{by}"
+    return (f"{entry.get('started') or '?'} {entry.get('action', '?')} "
+            f"(granular_clock {entry.get('package_version') or '?'}): "
+            f"{entry.get('command') or '?'}")
+
+
+def _as_float(value: Any) -> float | None:
+    return float(value) if isinstance(value, int | float) and not isinstance(value, bool) \
+        else None
+
+
+def _format_value(value: Any) -> str:
+    if isinstance(value, float):
+        return _format_number(value)
+    return json.dumps(value) if not isinstance(value, str) else value
+
+
 def _format_number(value: float | None) -> str:
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return "-"
@@ -122,7 +173,7 @@ def info_command(args: argparse.Namespace) -> int:
 
     summary = run_summary(args.run)
     if args.json:
-        print(json.dumps(summary, indent=2, sort_keys=True))
+        print_json(summary)
         return 0
     config = SimulationConfig.from_dict(summary["config"])
     stop = []
@@ -149,9 +200,7 @@ def info_command(args: argparse.Namespace) -> int:
                      f"S = (2 pi f a)^2 / (g sigma1) = {config.floor_shaking:.6g}")
     for k, entry in enumerate(summary["history"]):
         label = "history" if k == 0 else ""
-        lines.append(f"{label:<16}{entry.get('started') or '?'} {entry.get('action', '?')} "
-                     f"(granular_clock {entry.get('package_version') or '?'}): "
-                     f"{entry.get('command') or '?'}")
+        lines.append(f"{label:<16}{history_line(entry)}")
     lines.append("config:")
     lines.extend("  " + line if line else "" for line in config.to_toml().splitlines())
     print("\n".join(lines))
@@ -188,13 +237,13 @@ def export_command(args: argparse.Namespace) -> int:
         raise UserInputError(f"cannot write {str(out)!r}: {exc.strerror or exc}") from exc
     if args.json:
         times = [t for t, _, _ in xyz_frames(run, every=args.every)]
-        print(json.dumps({
+        print_json({
             "path": str(out), "format": args.format, "run": str(args.run), "frames": frames,
             "discs": run.config.n_discs, "every": args.every,
             "t_first": times[0], "t_last": times[-1],
             "from_snapshots": run.snapshots is not None and len(run.snapshots["t"]) > 0,
             "bytes": out.stat().st_size,
-        }, indent=2, sort_keys=True))
+        })
         return 0
     print(f"wrote {frames} frame(s) of {run.config.n_discs} discs to {out}")
     return 0

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 
+from granular_clock.errors import FileFormatError
 from granular_clock.io.runfile import RunData
 
 
@@ -19,6 +20,13 @@ def xyz_frames(run: RunData, *, every: int = 1) -> list[tuple[float, np.ndarray,
         A run read with :func:`granular_clock.io.read_run`.
     every : int
         Keep one snapshot in ``every`` (the first is always kept), >= 1.
+
+    Raises
+    ------
+    FileFormatError
+        If the run has no snapshot and no state (a run file whose writer was
+        stopped before its first checkpoint: its final state is NaN until then),
+        so there is nothing to export.
     """
     if isinstance(every, bool) or not isinstance(every, int | np.integer) or every < 1:
         raise ValueError(f"every must be a positive integer, got {every!r}")
@@ -33,6 +41,10 @@ def xyz_frames(run: RunData, *, every: int = 1) -> list[tuple[float, np.ndarray,
             for k in range(0, len(s["t"]), every)
         ]
     f = run.final
+    if not (np.isfinite(f["t"]) and all(np.isfinite(f[k]).all() for k in ("x", "y", "vx", "vy"))):
+        raise FileFormatError(
+            f"run file '{run.path}' has nothing to export: no snapshot and no committed "
+            "state (its writer was stopped before its first checkpoint)")
     return [
         (
             float(f["t"]),
