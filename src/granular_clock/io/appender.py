@@ -102,8 +102,12 @@ COMMIT_FIELDS = (
     "commit_crc",      # CRC-32 of the fields above
 )
 _C = {name: k for k, name in enumerate(COMMIT_FIELDS)}
-#: The commit record of format_version 2 (no ``static_crc``).
-COMMIT_FIELDS_BEFORE_STATIC = tuple(f for f in COMMIT_FIELDS if f != "static_crc")
+#: The commit record of format_version 2 (no ``static_crc``), spelt out: the
+#: layouts of older files do not move when fields are added to COMMIT_FIELDS.
+COMMIT_FIELDS_BEFORE_STATIC = (
+    "generation", "slot", "n_samples", "n_frames", "next_sample", "next_snapshot",
+    "complete", "slot_crc", "final_collisions", "n_changes", "n_crossings", "commit_crc",
+)
 #: The commit record of files written before the crossing record (no
 #: ``n_crossings``): read as such, with ``n_crossings = 0``.
 COMMIT_FIELDS_BEFORE_CROSSINGS = tuple(f for f in COMMIT_FIELDS_BEFORE_STATIC
