@@ -526,6 +526,12 @@ def _shutdown(executor: Any, client: Any, stop: Any, *, graceful: bool) -> None:
             signal.signal(signum, handler)
 
 
+def _names_a_file(scheduler: str) -> bool:
+    """Whether ``--scheduler`` names a scheduler file rather than an address: a
+    ``*.json`` name, or a path (a folder separator and no ``scheme://``)."""
+    return "://" not in scheduler and (scheduler.endswith(".json") or os.sep in scheduler)
+
+
 def _executor(scheduler: str | None, max_workers: int | None, n_tasks: int, *,
               stop: Any = None):
     """``(executor, client)``: local processes (whose initializer gets the
@@ -541,8 +547,13 @@ def _executor(scheduler: str | None, max_workers: int | None, n_tasks: int, *,
         from distributed import Client
     except ImportError as exc:  # pragma: no cover - distributed is a dependency
         raise UserInputError("a Dask scheduler needs the 'distributed' package") from exc
+    if _names_a_file(scheduler) and not Path(scheduler).is_file():
+        what = "is a folder, not a file" if Path(scheduler).is_dir() else "does not exist"
+        raise UserInputError(
+            f"the Dask scheduler file {scheduler!r} {what} (start the scheduler with "
+            "--scheduler-file, or give its address tcp://host:port)")
     try:
-        if scheduler.endswith(".json") and Path(scheduler).exists():
+        if _names_a_file(scheduler):
             client = Client(scheduler_file=scheduler, timeout=CONNECT_TIMEOUT)
         else:
             client = Client(scheduler, timeout=CONNECT_TIMEOUT)
