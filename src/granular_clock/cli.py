@@ -17,6 +17,7 @@ import os
 import shlex
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from granular_clock import __version__
 from granular_clock.errors import UserInputError
@@ -34,8 +35,19 @@ COMMAND_MODULES = (
 )
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An :class:`argparse.ArgumentParser` whose errors are one line (``granular-clock
+    simulate: error: ...``) and a hint to ``--help``, with exit status 2, instead of
+    the whole usage before the line that matters; ``--help`` still prints it.  Its
+    sub-command parsers are of the same class (argparse's default)."""
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {text}\n(see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="granular-clock",
         description="Simulate, analyse and explain the granular clock.",
     )
@@ -54,20 +66,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``granular-clock``; returns the exit status."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    # the command line as run, recorded in the history of the files it writes
-    words = list(sys.argv[1:] if argv is None else argv)
-    args.command_line = shlex.join(["granular-clock", *words])
+    """Entry point of ``granular-clock``; returns the exit status.
+
+    Ctrl-C anywhere before the run loop takes over (loading the commands, parsing
+    the flags, compiling) is one line and exit status 130; a machine out of memory
+    (e.g. a box or a disc count far beyond what it holds) is one line and exit
+    status 2.
+    """
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        # the command line as run, recorded in the history of the files it writes
+        words = list(sys.argv[1:] if argv is None else argv)
+        args.command_line = shlex.join(["granular-clock", *words])
         status = args.handler(args)
     except UserInputError as exc:
-        print(f"granular-clock: error: {exc}", file=sys.stderr)
+        text = " ".join(str(exc).split("\n"))
+        print(f"granular-clock: error: {text}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("granular-clock: interrupted", file=sys.stderr)
         return 130
+    except MemoryError:
+        print("granular-clock: error: out of memory: this machine cannot hold the run as "
+              "configured (fewer discs, a smaller box or fewer species)", file=sys.stderr)
+        return 2
     except BrokenPipeError:
         # the reader went away (`granular-clock info run.h5 | head`): stop quietly,
         # as a command killed by SIGPIPE would

@@ -7,6 +7,9 @@ status 2 before the first collision, never a traceback at the first checkpoint.
 
 :class:`OutputLock` is the lock a writer holds on a run file for its whole life:
 a second process writing the same file is refused (see ``docs/files.md``).
+
+:func:`size_warning` is the one line a run projected above a few GB (or above
+:data:`WARN_ROWS` rows) prints before it starts, and then goes on.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ import fcntl
 import os
 import tempfile
 from pathlib import Path
+
+import numpy as np
 
 from granular_clock.errors import UserInputError
 
@@ -205,3 +210,86 @@ class OutputLock:
             os.unlink(self.lock)
         os.close(self._fd)
         self._fd = None
+
+
+#: A run file projected above this many bytes (a few GB) is announced by one
+#: warning line before the run starts; the run goes on (the size may be meant).
+WARN_BYTES = 2 * 10**9
+#: Likewise for more rows than this of samples or of snapshots.
+WARN_ROWS = 10**8
+#: Bytes per disc of the two checkpoint slots (fdisc, idisc, the final state and
+#: the event tree), an upper estimate.
+CHECKPOINT_DISC_BYTES = 2 * (11 * 8 + 12 * 8 + 4 * 8 + 4 * 16)
+
+
+def projected_size(config) -> dict[str, int | None]:
+    """The size a run of ``config`` is projected to write, before it starts.
+
+    Returns ``samples`` and ``snapshots`` (rows up to ``duration``; ``None`` for a
+    run limited by ``collisions`` only, whose end time is not known in advance),
+    ``sample_bytes`` and ``snapshot_bytes`` (their rows' bytes),
+    ``checkpoint_bytes`` (the two slots of the engine state, with its cell lists:
+    one level of cells per species, see ``md/cells.py``) and ``bytes``, the sum of
+    what is known.  Crossing records are not counted.
+    """
+    from granular_clock.md.cells import build_levels
+    from granular_clock.md.operations import builtin_observables
+    from granular_clock.md.simulation import EVENT_KINDS
+
+    n_species = len(config.species)
+    sizes = {"species": n_species, "side": 2, "compartment": config.n_compartments,
+             "kind": len(EVENT_KINDS)}
+    row = 0
+    for o in builtin_observables(config.n_compartments):
+        count = 1
+        for dim in o.dims:
+            count *= sizes[dim]
+        row += count * np.dtype(o.dtype).itemsize
+    diameters = sorted({s.diameter for s in config.species})
+    levels = build_levels(config.W, config.H, np.array(diameters),
+                          cell_size=config.base_cell_size)
+    cells_of = {d: int(nx) * int(ny) for d, nx, ny in
+                zip(diameters, levels["level_nx"], levels["level_ny"], strict=True)}
+    cells = sum(cells_of[s.diameter] for s in config.species)
+    checkpoint = config.n_discs * CHECKPOINT_DISC_BYTES + 2 * 8 * cells
+    frame = 4 * 8 * config.n_discs + 8
+    samples = snapshots = None
+    total = checkpoint
+    if config.duration is not None:
+        samples = int(config.duration // config.sample_interval) + 1
+        total += samples * row
+        if config.snapshot_interval is not None:
+            snapshots = int(config.duration // config.snapshot_interval) + 1
+            total += snapshots * frame
+    return {"samples": samples, "snapshots": snapshots, "sample_bytes": row,
+            "snapshot_bytes": frame, "checkpoint_bytes": checkpoint, "bytes": total}
+
+
+def size_text(n: float) -> str:
+    """``n`` bytes in decimal units (``1.8 GB``)."""
+    for unit in ("B", "kB", "MB", "GB", "TB", "PB", "EB"):
+        if n < 1000 or unit == "EB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return ""  # pragma: no cover
+
+
+def size_warning(config) -> str | None:
+    """One line announcing a run projected above :data:`WARN_BYTES` or
+    :data:`WARN_ROWS` rows of samples or snapshots (``None`` otherwise)."""
+    p = projected_size(config)
+    samples, snapshots = p["samples"], p["snapshots"]
+    big_rows = [(rows, what) for rows, what in ((samples, "samples"), (snapshots, "snapshots"))
+                if rows is not None and rows > WARN_ROWS]
+    if p["bytes"] <= WARN_BYTES and not big_rows:
+        return None
+    parts = []
+    if samples is not None:
+        parts.append(f"{samples:,} samples of {size_text(p['sample_bytes'])} "
+                     f"(sample_interval = {config.sample_interval:g})")
+    if snapshots is not None:
+        parts.append(f"{snapshots:,} snapshots of {config.n_discs:,} discs "
+                     f"(snapshot_interval = {config.snapshot_interval:g})")
+    parts.append(f"a checkpoint of {size_text(p['checkpoint_bytes'])}")
+    return (f"the run file is projected to reach {size_text(p['bytes'])}: "
+            + ", ".join(parts) + "; going on (stop it with Ctrl-C)")

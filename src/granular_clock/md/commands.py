@@ -358,7 +358,7 @@ def _finite(value: float) -> float | None:
 
 
 def simulate_command(args: argparse.Namespace) -> int:
-    from granular_clock.io.preflight import check_output, check_plot
+    from granular_clock.io.preflight import check_output, check_plot, size_warning
     from granular_clock.md.run import RunInterrupted, simulate
 
     if args.log_interval < 0 or not math.isfinite(args.log_interval):
@@ -388,6 +388,9 @@ def simulate_command(args: argparse.Namespace) -> int:
         forking = False
     if args.plot:
         check_plot(args.plot, overwrite=args.overwrite or bool(args.resume))
+    warning = size_warning(config)
+    if warning is not None:
+        print(f"granular-clock: warning: {warning}", file=sys.stderr)
     progress = RateMeter(_progress(args, config, start_t, start_c))
     try:
         result = simulate(config, out=out, resume=source if source is not None else False,
