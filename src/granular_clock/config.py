@@ -47,6 +47,19 @@ SEED_MAX = 2**63 - 1
 FLOORS = ("thermal", "elastic", "vibrating")
 #: Keys that only a vibrating floor uses.
 FLOOR_KEYS = ("floor_amplitude", "floor_frequency", "floor_restitution")
+#: Largest ``collisions`` and species ``count``: a signed 64-bit integer (the
+#: engine's counters and the run file's attributes).
+INT64_MAX = 2**63 - 1
+#: The gap a disc resting on the floor or on a partition's tip always clears
+#: (``granular_clock.md.simulation.REST_GAP``): positions in the box must be
+#: resolved at least this finely, so ``W`` and ``H`` are below the size where
+#: one float step (``math.ulp``) exceeds it, 2**23 = 8,388,608 sigma1.
+POSITION_RESOLUTION = 1e-9
+#: A disc's typical flight time must span at least this many float steps of the
+#: run's end time, so ``t + dt`` advances with about six significant digits.
+FLIGHT_STEPS = 2**20
+#: Densest packing of equal discs (hexagonal), the most any discs can cover.
+CLOSE_PACKING = math.pi / (2 * math.sqrt(3))
 
 
 @dataclass(frozen=True)
@@ -100,9 +113,11 @@ class Species:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise UserInputError(f"species name must be a non-empty string, got {self.name!r}")
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count <= 0:
+        if (isinstance(self.count, bool) or not isinstance(self.count, int) or self.count <= 0
+                or self.count > INT64_MAX):
             raise UserInputError(
-                f"species {self.name!r}: count must be a positive integer, got {self.count!r}"
+                f"species {self.name!r}: count must be a positive integer <= 2**63 - 1, got "
+                f"{self.count!r}"
             )
         for key in ("diameter", "mass"):
             value = getattr(self, key)
@@ -237,6 +252,7 @@ class SimulationConfig:
         object.__setattr__(self, "species", species)
         for key in ("W", "H"):
             self._positive(key)
+            self._resolved(key)
         if self.partition_height is not None:
             value = self.partition_height
             if not _is_real(value) or not 0 <= value <= self.H:
@@ -274,9 +290,11 @@ class SimulationConfig:
             isinstance(self.collisions, bool)
             or not isinstance(self.collisions, int)
             or self.collisions <= 0
+            or self.collisions > INT64_MAX
         ):
             raise UserInputError(
-                f"collisions must be a positive integer, got {self.collisions!r}"
+                f"collisions must be a positive integer <= 2**63 - 1 = {INT64_MAX}, got "
+                f"{self.collisions!r}"
             )
         if self.duration is None and self.collisions is None:
             raise UserInputError("give duration or collisions (or both); got neither")
@@ -294,8 +312,106 @@ class SimulationConfig:
                 f"the largest diameter {largest} does not fit in a half box "
                 f"W/2={self.W / 2} x H={self.H}"
             )
+        self._check_room(species)
+        self._check_scales(species)
 
     # -- validation helpers -------------------------------------------------------
+    def _resolved(self, key: str) -> None:
+        """``W`` or ``H`` small enough that positions in the box resolve the
+        engine's rest gap (:data:`POSITION_RESOLUTION`)."""
+        value = getattr(self, key)
+        if math.ulp(value) > POSITION_RESOLUTION:
+            largest = 2.0 ** math.floor(math.log2(POSITION_RESOLUTION / math.ulp(1.0)))
+            raise UserInputError(
+                f"{key} = {value:g}: positions in a box this large are only resolved to "
+                f"{math.ulp(value):.3g} (the float resolution at {value:g}), coarser than the "
+                f"{POSITION_RESOLUTION:g} gap the engine must resolve; {key} must be below "
+                f"{largest:.0f}"
+            )
+
+    def _check_room(self, species: tuple[Species, ...]) -> None:
+        """A vibrating plate at its highest, ``y = a``, must leave the discs room
+        below the ceiling: the largest disc fits and all discs fit close-packed."""
+        if self.floor != "vibrating" or not self.floor_amplitude:
+            return
+        a = float(self.floor_amplitude)
+        room = self.H - a
+        d_max = max(s.diameter for s in species)
+        if room <= d_max:
+            raise UserInputError(
+                f"floor_amplitude = {a:g}: the plate at its highest (y = {a:g}) leaves "
+                f"{room:g} below the ceiling H = {self.H:g}, not more than the largest "
+                f"diameter {d_max:g}; use a smaller amplitude or a taller box"
+            )
+        area = sum(s.count * math.pi * s.diameter**2 / 4 for s in species)
+        if area > CLOSE_PACKING * self.W * room:
+            raise UserInputError(
+                f"floor_amplitude = {a:g}: with the plate at its highest the discs would "
+                f"cover {area / (self.W * room):.0%} of the {self.W:g} x {room:g} left above "
+                f"it, more than even close packing ({CLOSE_PACKING:.1%}); use a smaller "
+                "amplitude, a larger box or fewer discs"
+            )
+
+    def _check_scales(self, species: tuple[Species, ...]) -> None:
+        """Refuse what no run could advance through or what overflows: a floor
+        temperature or energy that is not finite, and time steps (a disc's typical
+        flight, the plate's period, the sampling and snapshot intervals) below the
+        float resolution of the run's end time (``duration``, or 1 for a run
+        limited by ``collisions`` only).  See docs/configuration.md, "Limits"."""
+        n = sum(s.count for s in species)
+        m_min = min(s.mass for s in species)
+        m_max = max(s.mass for s in species)
+        d_min = min(s.diameter for s in species)
+        if not math.isfinite(n * m_max * 2):
+            raise UserInputError(
+                f"species masses up to {m_max:g} for {n} discs overflow the total mass; "
+                "use masses in units of the lightest disc")
+        gh = self.g * self.H
+        if not math.isfinite(gh):
+            raise UserInputError(
+                f"g * H = {gh:g} overflows (g = {self.g:g}, H = {self.H:g}): no run can "
+                "use that gravity")
+        t_g = self.T_G
+        if not math.isfinite(t_g) or not math.isfinite(n * t_g / m_min):
+            raise UserInputError(
+                f"the floor temperature T_G = gamma g H = {t_g:g} (gamma = {self.gamma:g}) "
+                f"makes the kinetic energy of {n} discs overflow: it must be finite; "
+                "use a smaller gamma")
+        t_0 = self.initial_velocity_temperature
+        if t_0 is not None and not math.isfinite(n * t_0 / m_min):
+            raise UserInputError(
+                f"initial_velocity_temperature = {t_0:g} makes the kinetic energy of {n} "
+                "discs overflow; use a smaller temperature")
+        a = float(self.floor_amplitude or 0.0) if self.floor == "vibrating" else 0.0
+        f = float(self.floor_frequency or 0.0) if self.floor == "vibrating" else 0.0
+        plate = 2 * math.pi * f * a
+        speed2 = max(t_g, t_0 or 0.0) / m_min + 2 * gh + plate * plate
+        end = self.duration if self.duration is not None else 1.0
+        step = math.ulp(end)
+        flight = d_min / math.sqrt(speed2) if math.isfinite(speed2) else 0.0
+        if not flight >= FLIGHT_STEPS * step:
+            what = f"duration = {end:g}" if self.duration is not None else "t = 1"
+            raise UserInputError(
+                f"a disc's typical flight time, {flight:.3g} (the smallest diameter "
+                f"{d_min:g} over the speed set by T_G = {t_g:.3g}, g H = {gh:.3g}"
+                + (f", the plate's {plate:.3g}" if plate else "")
+                + f"), is below the float resolution of a run to {what} ({step:.3g}): the "
+                "run could not advance; use a smaller gamma, g, floor_frequency or duration"
+            )
+        if f > 0 and 1.0 / f < FLIGHT_STEPS * step:
+            raise UserInputError(
+                f"floor_frequency = {f:g}: the plate's period {1 / f:.3g} is below the float "
+                f"resolution of a run to t = {end:g} ({step:.3g}): the run could not advance"
+            )
+        for key in ("sample_interval", "snapshot_interval"):
+            value = getattr(self, key)
+            if value is not None and value < step:
+                raise UserInputError(
+                    f"{key} = {value:g} is below the float resolution at the run's end "
+                    f"t = {end:g} ({step:.3g}): t + {key} == t there, so the grid could "
+                    "not advance; use a larger interval or a shorter run"
+                )
+
     def _check_floor(self) -> None:
         if self.floor != "vibrating":
             given = [k for k in FLOOR_KEYS if getattr(self, k) is not None]
@@ -596,9 +712,42 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise UserInputError(f"{what} is not valid TOML: {exc}") from exc
+    except RecursionError:
+        raise UserInputError(
+            f"{what} is nested too deeply (arrays or inline tables inside each other "
+            f"beyond Python's recursion limit); a configuration nests at most {TOML_DEPTH} "
+            "deep") from None
+    depth = _depth(data)
+    if depth > TOML_DEPTH:
+        raise UserInputError(
+            f"{what} is nested more than {TOML_DEPTH} deep (arrays or tables inside each "
+            "other); a configuration is not nested that deep")
     if "collisions" in data and "duration" not in data:
         data["duration"] = None
     return data
+
+
+#: Deepest nesting of arrays and tables a configuration file may have (its own
+#: layout needs 3: the file, the ``[[species]]`` array, a table).
+TOML_DEPTH = 32
+
+
+def _depth(data: Any) -> int:
+    """How deep lists and dicts nest in ``data`` (without recursion)."""
+    deepest = 0
+    stack = [(data, 1)]
+    while stack:
+        item, level = stack.pop()
+        if isinstance(item, dict):
+            children = list(item.values())
+        elif isinstance(item, list):
+            children = item
+        else:
+            continue
+        deepest = max(deepest, level)
+        if level <= TOML_DEPTH:
+            stack.extend((child, level + 1) for child in children)
+    return deepest
 
 
 def _toml_value(value: Any) -> str:
