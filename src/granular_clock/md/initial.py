@@ -42,6 +42,7 @@ def place_discs(
     max_attempts: int = 20000,
     *,
     segments: np.ndarray | None = None,
+    check: bool = True,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Random sequential placement, biggest discs first.
 
@@ -59,6 +60,10 @@ def place_discs(
         Partition segments ``(x, bottom, top)`` (:mod:`granular_clock.md.geometry`)
         that discs never overlap, instead of the one given by ``wall_h``.
 
+    check : bool
+        Refuse up front a region whose discs cover more than the placement
+        reaches (:func:`reachable_fraction`, :data:`RSA_MIXTURE_BOUND`).
+
     Returns
     -------
     x, y : ndarray, shape [N]
@@ -66,10 +71,13 @@ def place_discs(
     Raises
     ------
     UserInputError
-        When a disc finds no free place after ``max_attempts`` tries.
+        Before any try, when a region asks more than the placement reaches; or
+        when a disc finds no free place after ``max_attempts`` tries.  Both name
+        the packing fraction asked and the one reached.
     """
     n = radius.shape[0]
-    _check_packing(radius, regions)
+    if check:
+        _check_packing(radius, regions, max_attempts)
     x = np.full(n, np.nan)
     y = np.full(n, np.nan)
     grid = _Grid(W, H, 2.0 * float(radius.max()))
@@ -105,9 +113,17 @@ def place_discs(
                 grid.add(int(i), xi, yi)
                 break
         else:
+            region = regions[i]
+            area = (x1 - x0) * (y1 - y0)
+            same = [j for j in range(n) if regions[j] == region]
+            asked = float(np.sum(math.pi * radius[same] ** 2)) / area
+            done = [j for j in same if not math.isnan(x[j])]
+            reached = float(np.sum(math.pi * radius[done] ** 2)) / area
             raise UserInputError(
                 f"could not place disc {placed + 1} of {n} (diameter {2 * r}) without "
-                f"overlap after {max_attempts} tries: the discs do not fit; use a larger "
+                f"overlap after {max_attempts} tries: the discs placed in its region "
+                f"x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}] reached a packing fraction "
+                f"of {reached:.1%}, {asked:.1%} asked; the discs do not fit; use a larger "
                 f"box (W, H) or fewer/smaller discs"
             )
     return x, y
@@ -123,9 +139,47 @@ RSA_JAMMING = 0.5472
 RSA_MIXTURE_BOUND = 0.70
 
 
-def _check_packing(radius: np.ndarray, regions: list[tuple[float, float, float, float]]) -> None:
-    """Refuse at once a region whose discs cover more than random placement can
-    reach (it would otherwise fail only after minutes of tries)."""
+#: The kinetics of random sequential placement near jamming (Pomeau 1980;
+#: Swendsen 1981): the chance that a try lands in free space falls as
+#: ``RSA_KINETICS * (RSA_JAMMING - theta)**3`` at coverage ``theta``.  Measured with
+#: :func:`place_discs` in a 100 x 185 region of discs of diameter 1 (free
+#: fractions 0.018, 0.0037 and 0.00074 at coverages 0.41, 0.47 and 0.50; 12,000
+#: discs, coverage 0.509, take 1.07e6 tries): 7, to within 10 %.
+RSA_KINETICS = 7.0
+
+
+def reachable_fraction(area: float, disc_area: float, max_attempts: int) -> float:
+    """The coverage at which :func:`place_discs` is expected to run out of tries
+    in a region of ``area`` filled with equal discs of area ``disc_area``.
+
+    A disc fails when its ``max_attempts`` tries all land on covered space, with
+    probability ``exp(-max_attempts * phi(theta))`` at coverage ``theta`` (free
+    fraction ``phi``, :data:`RSA_KINETICS`); the reach is where the expected
+    number of failures, ``area / disc_area`` times the integral of that
+    probability over ``theta``, becomes 1.  Below :data:`RSA_JAMMING`, and the
+    closer to it the more tries a disc gets (0.52 for the paper's half box and
+    20,000 tries).  A bounded region also loses a little at its walls, not
+    counted here, so the estimate is on the generous side.
+    """
+    k = max_attempts * RSA_KINETICS
+    per_theta = area / disc_area
+    u = np.linspace(0.0, RSA_JAMMING, 4097)
+    # failures expected beyond distance x from jamming: per_theta * int_x^J exp(-k u^3) du
+    density = np.exp(-k * u**3)
+    tail = np.concatenate([np.cumsum((density[1:] + density[:-1])[::-1])[::-1], [0.0]])
+    tail *= 0.5 * (u[1] - u[0]) * per_theta
+    below = np.flatnonzero(tail >= 1.0)
+    if below.size == 0:  # fewer discs than could ever fail: jamming itself
+        return RSA_JAMMING
+    return float(RSA_JAMMING - u[below[-1]])
+
+
+def _check_packing(radius: np.ndarray, regions: list[tuple[float, float, float, float]],
+                   max_attempts: int = 20000) -> None:
+    """Refuse at once a region whose discs cover more than random placement
+    reaches (it would otherwise fail only after minutes of tries): for equal
+    discs the estimate of :func:`reachable_fraction`, for a mixture
+    :data:`RSA_MIXTURE_BOUND`."""
     groups: dict[tuple[float, float, float, float], list[int]] = {}
     for i, region in enumerate(regions):
         groups.setdefault(tuple(float(v) for v in region), []).append(i)
@@ -134,13 +188,19 @@ def _check_packing(radius: np.ndarray, regions: list[tuple[float, float, float, 
         r = radius[members]
         covered = float(np.sum(math.pi * r**2))
         mixed = bool(np.ptp(r) > 0)
-        bound = RSA_MIXTURE_BOUND if mixed else RSA_JAMMING
-        if area > 0 and covered / area > bound:
+        if area <= 0:
+            continue
+        if mixed:
+            bound = RSA_MIXTURE_BOUND
+        else:
+            bound = reachable_fraction(area, math.pi * float(r[0]) ** 2, max_attempts)
+        if covered / area > bound:
             raise UserInputError(
                 f"{len(members)} discs cover {covered / area:.0%} of their region "
-                f"x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}]; random placement cannot "
-                f"exceed about {bound:.0%}{' for a mixture' if mixed else ''}: the discs do "
-                "not fit; use a larger box (W, H) or fewer/smaller discs"
+                f"x in [{x0:g}, {x1:g}], y in [{y0:g}, {y1:g}] (the packing fraction "
+                f"asked); random placement reaches about {bound:.1%}"
+                + (" for a mixture" if mixed else f" there with {max_attempts} tries a disc")
+                + ": the discs do not fit; use a larger box (W, H) or fewer/smaller discs"
             )
 
 
