@@ -9,6 +9,7 @@ nav:
   - Home: index.md
   - Guides:
       - Run files, exports, conventions: files.md
+      - Input limits: input.md
       - Geometry of the box: geometry.md
       - The empirical model: model.md
       - Signal analysis: analysis.md

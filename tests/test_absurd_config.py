@@ -1,6 +1,6 @@
 """Values that would leave a run unable to advance, or overflow, are refused by the
 configuration itself (so TOML files, flags and the Python API all get the same one
-line), before any disc is placed.  See docs/configuration.md, "Limits"."""
+line), before any disc is placed.  See docs/input.md."""
 
 import argparse
 

@@ -357,7 +357,7 @@ class SimulationConfig:
         temperature or energy that is not finite, and time steps (a disc's typical
         flight, the plate's period, the sampling and snapshot intervals) below the
         float resolution of the run's end time (``duration``, or 1 for a run
-        limited by ``collisions`` only).  See docs/configuration.md, "Limits"."""
+        limited by ``collisions`` only).  See docs/input.md."""
         n = sum(s.count for s in species)
         m_min = min(s.mass for s in species)
         m_max = max(s.mass for s in species)
