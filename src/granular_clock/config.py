@@ -55,9 +55,11 @@ INT64_MAX = 2**63 - 1
 #: resolved at least this finely, so ``W`` and ``H`` are below the size where
 #: one float step (``math.ulp``) exceeds it, 2**23 = 8,388,608 sigma1.
 POSITION_RESOLUTION = 1e-9
-#: A disc's typical flight time must span at least this many float steps of the
-#: run's end time, so ``t + dt`` advances with about six significant digits.
-FLIGHT_STEPS = 2**20
+#: A disc's typical flight time (and the plate's period) must span at least this
+#: many float steps of the run's end time: below one, ``t + dt == t`` and the run
+#: cannot advance; the margin covers flights shorter than the typical one.  Kept
+#: small on purpose: ``duration = 1e9`` (a run "without end") must stay allowed.
+FLIGHT_STEPS = 16
 #: Densest packing of equal discs (hexagonal), the most any discs can cover.
 CLOSE_PACKING = math.pi / (2 * math.sqrt(3))
 
