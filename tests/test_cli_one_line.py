@@ -129,6 +129,20 @@ def test_the_projected_size_of_a_huge_run_is_one_warning_line():
     assert size_warning(SimulationConfig()) is None
 
 
+def test_3000_one_disc_species_are_announced_with_their_checkpoint_size():
+    """Each species has its own level of cells (md/cells.py): 3000 one-disc species
+    in the default box make a checkpoint of about 1.8 GB (it was written without a
+    word, and took over a minute before the first sample)."""
+    from granular_clock.config import SimulationConfig, Species
+    from granular_clock.io.preflight import projected_size, size_warning
+
+    config = SimulationConfig(species=tuple(Species(f"s{k}", 1, 1.0) for k in range(3000)),
+                              initial="random")
+    assert 1.5e9 < projected_size(config).checkpoint_bytes < 2.5e9
+    warning = size_warning(config)
+    assert warning is not None and "checkpoint of 1.78 GB" in warning
+
+
 def test_a_run_above_the_warning_size_warns_first_and_goes_on(tmp_path, capsys, monkeypatch):
     from granular_clock.io import preflight
 

@@ -19,6 +19,7 @@ import errno
 import fcntl
 import os
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -222,11 +223,24 @@ WARN_ROWS = 10**8
 CHECKPOINT_DISC_BYTES = 2 * (11 * 8 + 12 * 8 + 4 * 8 + 4 * 16)
 
 
-def projected_size(config) -> dict[str, int | None]:
+@dataclass(frozen=True)
+class ProjectedSize:
+    """What :func:`projected_size` returns (rows and bytes of a planned run)."""
+
+    samples: int | None
+    snapshots: int | None
+    sample_bytes: int
+    snapshot_bytes: int
+    checkpoint_bytes: int
+    bytes: int
+
+
+def projected_size(config) -> ProjectedSize:
     """The size a run of ``config`` is projected to write, before it starts.
 
-    Returns ``samples`` and ``snapshots`` (rows up to ``duration``; ``None`` for a
-    run limited by ``collisions`` only, whose end time is not known in advance),
+    Returns a :class:`ProjectedSize`: ``samples`` and ``snapshots`` (rows up to
+    ``duration``; ``None`` for a run limited by ``collisions`` only, whose end
+    time is not known in advance),
     ``sample_bytes`` and ``snapshot_bytes`` (their rows' bytes),
     ``checkpoint_bytes`` (the two slots of the engine state, with its cell lists:
     one level of cells per species, see ``md/cells.py``) and ``bytes``, the sum of
@@ -248,8 +262,9 @@ def projected_size(config) -> dict[str, int | None]:
     diameters = sorted({s.diameter for s in config.species})
     levels = build_levels(config.W, config.H, np.array(diameters),
                           cell_size=config.base_cell_size)
-    cells_of = {d: int(nx) * int(ny) for d, nx, ny in
-                zip(diameters, levels["level_nx"], levels["level_ny"], strict=True)}
+    level_nx = np.asarray(levels["level_nx"])
+    level_ny = np.asarray(levels["level_ny"])
+    cells_of = {d: int(level_nx[k]) * int(level_ny[k]) for k, d in enumerate(diameters)}
     cells = sum(cells_of[s.diameter] for s in config.species)
     checkpoint = config.n_discs * CHECKPOINT_DISC_BYTES + 2 * 8 * cells
     frame = 4 * 8 * config.n_discs + 8
@@ -261,8 +276,8 @@ def projected_size(config) -> dict[str, int | None]:
         if config.snapshot_interval is not None:
             snapshots = int(config.duration // config.snapshot_interval) + 1
             total += snapshots * frame
-    return {"samples": samples, "snapshots": snapshots, "sample_bytes": row,
-            "snapshot_bytes": frame, "checkpoint_bytes": checkpoint, "bytes": total}
+    return ProjectedSize(samples=samples, snapshots=snapshots, sample_bytes=row,
+                         snapshot_bytes=frame, checkpoint_bytes=checkpoint, bytes=total)
 
 
 def size_text(n: float) -> str:
@@ -278,18 +293,18 @@ def size_warning(config) -> str | None:
     """One line announcing a run projected above :data:`WARN_BYTES` or
     :data:`WARN_ROWS` rows of samples or snapshots (``None`` otherwise)."""
     p = projected_size(config)
-    samples, snapshots = p["samples"], p["snapshots"]
+    samples, snapshots = p.samples, p.snapshots
     big_rows = [(rows, what) for rows, what in ((samples, "samples"), (snapshots, "snapshots"))
                 if rows is not None and rows > WARN_ROWS]
-    if p["bytes"] <= WARN_BYTES and not big_rows:
+    if p.bytes <= WARN_BYTES and not big_rows:
         return None
     parts = []
     if samples is not None:
-        parts.append(f"{samples:,} samples of {size_text(p['sample_bytes'])} "
+        parts.append(f"{samples:,} samples of {size_text(p.sample_bytes)} "
                      f"(sample_interval = {config.sample_interval:g})")
     if snapshots is not None:
         parts.append(f"{snapshots:,} snapshots of {config.n_discs:,} discs "
                      f"(snapshot_interval = {config.snapshot_interval:g})")
-    parts.append(f"a checkpoint of {size_text(p['checkpoint_bytes'])}")
-    return (f"the run file is projected to reach {size_text(p['bytes'])}: "
+    parts.append(f"a checkpoint of {size_text(p.checkpoint_bytes)}")
+    return (f"the run file is projected to reach {size_text(p.bytes)}: "
             + ", ".join(parts) + "; going on (stop it with Ctrl-C)")
