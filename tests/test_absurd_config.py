@@ -83,3 +83,11 @@ def test_the_same_refusal_from_toml_and_from_flags(tmp_path):
         config_from_args(_flags("--gamma", "1e308"))
     with pytest.raises(UserInputError, match="W = 1e\\+308"):
         config_from_args(_flags("--W", "1e308"))
+
+
+def test_more_discs_than_the_box_holds_close_packed_are_refused_before_placement():
+    # (a count of 1e15 would otherwise first allocate its arrays, then fail to place)
+    with pytest.raises(UserInputError, match="close packing"):
+        SimulationConfig(species=(Species("small", 10**15, 1.0),), initial="random")
+    with pytest.raises(UserInputError, match="close packing"):
+        SimulationConfig(species=(Species("small", 50000, 1.0),), initial="random")

@@ -314,6 +314,13 @@ class SimulationConfig:
                 f"the largest diameter {largest} does not fit in a half box "
                 f"W/2={self.W / 2} x H={self.H}"
             )
+        area = sum(s.count * math.pi * s.diameter**2 / 4 for s in species)
+        if area > CLOSE_PACKING * self.W * self.H:
+            raise UserInputError(
+                f"the discs cover {area / (self.W * self.H):.3g} of the {self.W:g} x "
+                f"{self.H:g} box, more than even close packing ({CLOSE_PACKING:.1%}): they "
+                "do not fit; use a larger box (W, H) or fewer/smaller discs"
+            )
         self._check_room(species)
         self._check_scales(species)
 

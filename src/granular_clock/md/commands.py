@@ -150,7 +150,13 @@ def config_from_args(args: argparse.Namespace):
     the file give ``duration`` or ``collisions``, so ``--collisions`` alone (or a
     file with only ``collisions``) means no duration limit.
     """
-    from granular_clock.config import FLOOR_KEYS, SimulationConfig, read_toml
+    from granular_clock.config import (
+        FLOOR_KEYS,
+        SimulationConfig,
+        _species_from_mapping,
+        paper_species,
+        read_toml,
+    )
 
     data = read_toml(args.config) if args.config else {}
     flags = flag_settings(args)
@@ -165,20 +171,30 @@ def config_from_args(args: argparse.Namespace):
     data.update(flags)
     if "collisions" in flags and "duration" not in flags and "duration" not in data:
         data["duration"] = None
-    base = SimulationConfig.from_dict(data)
-    species = _species_from_flags(args, base)
-    return base if species is None else base.replace(species=species)
+    # the species of --n-small/--n-big/--size-ratio go in before the one validation,
+    # which checks them against the box (the file's or default species may not fit it)
+    given = data.get("species")
+    if given is not None and not isinstance(given, list | tuple):
+        return SimulationConfig.from_dict(data)  # (refused there, with its message)
+    current = (paper_species() if given is None
+               else tuple(_species_from_mapping(s) for s in given))
+    species = _species_from_flags(args, current)
+    if species is not None:
+        data["species"] = species
+    return SimulationConfig.from_dict(data)
 
 
-def _species_from_flags(args: argparse.Namespace, base) -> tuple | None:
-    """The species after ``--n-small/--n-big/--size-ratio`` (``None``: unchanged)."""
+def _species_from_flags(args: argparse.Namespace, current) -> tuple | None:
+    """The species after ``--n-small/--n-big/--size-ratio`` applied to ``current``
+    (a configuration or its species; ``None``: unchanged)."""
     from granular_clock.config import Species
 
     if args.n_small is None and args.n_big is None and args.size_ratio is None:
         return None
-    if len(base.species) != 2:
+    species = tuple(getattr(current, "species", current))
+    if len(species) != 2:
         raise UserInputError("--n-small/--n-big/--size-ratio need a two-species system")
-    small, big = base.species
+    small, big = species
     return (
         Species(small.name, args.n_small if args.n_small is not None else small.count,
                 small.diameter, small.mass),
