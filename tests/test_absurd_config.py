@@ -22,7 +22,7 @@ VIBRATING = {"floor": "vibrating", "floor_amplitude": 1.0, "floor_frequency": 1.
         ({"initial_velocity_temperature": 1e308}, "initial_velocity_temperature"),
         ({"gamma": 1e290}, "flight"),
         ({"g": 1e290}, "flight"),
-        ({"duration": 1e300}, "flight"),
+        ({"duration": 1e300, "gamma": 1e12}, "flight"),
         ({"W": 1e308}, "W = 1e+308"),
         ({"H": 1e308}, "H = 1e+308"),
         ({"W": 1e7}, "float resolution"),
@@ -59,6 +59,9 @@ def test_a_species_count_beyond_int64_is_refused():
         {"sample_interval": 1e-3, "duration": 10.0},
         {"snapshot_interval": 1e-9},  # many snapshots: warned about, not refused
         {"collisions": INT64_MAX, "duration": None},
+        {"duration": 1e9},  # the tests' run "without end"
+        {"duration": 1e15},  # the live view's "until stopped"
+        {"duration": 1e300},
         {**VIBRATING, "floor_amplitude": 20.0, "floor_frequency": 0.3},
         {**VIBRATING, "floor_amplitude": 0.0, "floor_frequency": 0.0},
         {"g": 0.0, "floor": "elastic"},

@@ -60,6 +60,10 @@ POSITION_RESOLUTION = 1e-9
 #: cannot advance; the margin covers flights shorter than the typical one.  Kept
 #: small on purpose: ``duration = 1e9`` (a run "without end") must stay allowed.
 FLIGHT_STEPS = 16
+#: The latest time these resolution checks look at: the run's ``duration``, but
+#: at most this (a run to 1e9 takes some 1e13 collisions, months of computing; a
+#: longer duration means "until stopped", as the live view's 1e15).
+RESOLUTION_HORIZON = 1e9
 #: Densest packing of equal discs (hexagonal), the most any discs can cover.
 CLOSE_PACKING = math.pi / (2 * math.sqrt(3))
 
@@ -365,8 +369,8 @@ class SimulationConfig:
         """Refuse what no run could advance through or what overflows: a floor
         temperature or energy that is not finite, and time steps (a disc's typical
         flight, the plate's period, the sampling and snapshot intervals) below the
-        float resolution of the run's end time (``duration``, or 1 for a run
-        limited by ``collisions`` only).  See docs/input.md."""
+        float resolution of the run's end time (``duration`` up to
+        :data:`RESOLUTION_HORIZON`, or 1 for a run limited by ``collisions`` only).  See docs/input.md."""
         n = sum(s.count for s in species)
         m_min = min(s.mass for s in species)
         m_max = max(s.mass for s in species)
@@ -395,11 +399,11 @@ class SimulationConfig:
         f = float(self.floor_frequency or 0.0) if self.floor == "vibrating" else 0.0
         plate = 2 * math.pi * f * a
         speed2 = max(t_g, t_0 or 0.0) / m_min + 2 * gh + plate * plate
-        end = self.duration if self.duration is not None else 1.0
+        end = min(self.duration, RESOLUTION_HORIZON) if self.duration is not None else 1.0
         step = math.ulp(end)
         flight = d_min / math.sqrt(speed2) if math.isfinite(speed2) else 0.0
         if not flight >= FLIGHT_STEPS * step:
-            what = f"duration = {end:g}" if self.duration is not None else "t = 1"
+            what = f"t = {end:g}" if self.duration is not None else "t = 1"
             raise UserInputError(
                 f"a disc's typical flight time, {flight:.3g} (the smallest diameter "
                 f"{d_min:g} over the speed set by T_G = {t_g:.3g}, g H = {gh:.3g}"
@@ -416,8 +420,8 @@ class SimulationConfig:
             value = getattr(self, key)
             if value is not None and value < step:
                 raise UserInputError(
-                    f"{key} = {value:g} is below the float resolution at the run's end "
-                    f"t = {end:g} ({step:.3g}): t + {key} == t there, so the grid could "
+                    f"{key} = {value:g} is below the float resolution at t = {end:g} "
+                    f"({step:.3g}), the run's end: t + {key} == t there, so the grid could "
                     "not advance; use a larger interval or a shorter run"
                 )
 
