@@ -370,7 +370,8 @@ class SimulationConfig:
         temperature or energy that is not finite, and time steps (a disc's typical
         flight, the plate's period, the sampling and snapshot intervals) below the
         float resolution of the run's end time (``duration`` up to
-        :data:`RESOLUTION_HORIZON`, or 1 for a run limited by ``collisions`` only).  See docs/input.md."""
+        :data:`RESOLUTION_HORIZON`, or 1 for a run limited by ``collisions``
+        only).  See docs/input.md."""
         n = sum(s.count for s in species)
         m_min = min(s.mass for s in species)
         m_max = max(s.mass for s in species)
