@@ -26,6 +26,7 @@ VIBRATING = {"floor": "vibrating", "floor_amplitude": 1.0, "floor_frequency": 1.
         ({"W": 1e308}, "W = 1e+308"),
         ({"H": 1e308}, "H = 1e+308"),
         ({"W": 1e7}, "float resolution"),
+        ({"H": 2.0**23}, "H must be below 8388608"),
         ({"sample_interval": 1e-12}, "sample_interval"),
         ({"snapshot_interval": 1e-13}, "snapshot_interval"),
         ({"collisions": 2**64}, "collisions"),
@@ -56,6 +57,7 @@ def test_a_species_count_beyond_int64_is_refused():
         {},
         {"gamma": 50.0},
         {"W": 4000.0, "H": 3000.0},
+        {"W": 2.0**23 - 1, "H": 185.0},
         {"sample_interval": 1e-3, "duration": 10.0},
         {"snapshot_interval": 1e-9},  # many snapshots: warned about, not refused
         {"collisions": INT64_MAX, "duration": None},

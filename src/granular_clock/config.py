@@ -334,7 +334,8 @@ class SimulationConfig:
         engine's rest gap (:data:`POSITION_RESOLUTION`)."""
         value = getattr(self, key)
         if math.ulp(value) > POSITION_RESOLUTION:
-            largest = 2.0 ** math.floor(math.log2(POSITION_RESOLUTION / math.ulp(1.0)))
+            # the first power of two whose float step exceeds the resolution
+            largest = 2.0 ** (math.floor(math.log2(POSITION_RESOLUTION / math.ulp(1.0))) + 1)
             raise UserInputError(
                 f"{key} = {value:g}: positions in a box this large are only resolved to "
                 f"{math.ulp(value):.3g} (the float resolution at {value:g}), coarser than the "
