@@ -29,6 +29,7 @@ VIBRATING = {"floor": "vibrating", "floor_amplitude": 1.0, "floor_frequency": 1.
         ({"H": 2.0**23}, "H must be below 8388608"),
         ({"sample_interval": 1e-12}, "sample_interval"),
         ({"snapshot_interval": 1e-13}, "snapshot_interval"),
+        ({"cell_size": 1e-320}, "cell_size"),
         ({"collisions": 2**64}, "collisions"),
         ({"collisions": INT64_MAX + 1}, "collisions"),
         ({**VIBRATING, "floor_amplitude": 300.0}, "floor_amplitude"),

@@ -84,6 +84,16 @@ def test_any_toml_table_gives_a_config_or_one_line(tmp_path_factory, top, specie
     _accepted_or_one_line(lambda: SimulationConfig.from_toml(path))
 
 
+edge_numbers = st.one_of(st.sampled_from(EDGE_FLOATS), st.sampled_from(EDGE_INTS))
+
+
+@FAST
+@given(top=st.dictionaries(st.sampled_from(KEYS), edge_numbers, min_size=1, max_size=4))
+def test_edge_numbers_in_any_key_give_a_config_or_one_line(top):
+    """Only the numbers at the seams, so each example is likely to hit one."""
+    _accepted_or_one_line(lambda: SimulationConfig.from_dict(top))
+
+
 @FAST
 @given(text=st.one_of(st.text(max_size=200), st.binary(max_size=200)))
 def test_any_file_contents_give_a_config_or_one_line(tmp_path_factory, text):

@@ -310,6 +310,12 @@ class SimulationConfig:
         self._positive("checkpoint_interval")
         if self.cell_size is not None:
             self._positive("cell_size")
+            if self.cell_size < POSITION_RESOLUTION:
+                raise UserInputError(
+                    f"cell_size = {self.cell_size:g} is finer than the {POSITION_RESOLUTION:g} "
+                    "the engine resolves (and W / cell_size may overflow); leave it unset "
+                    "or give a size near the diameters"
+                )
         self._check_layout(species)
         largest = max(s.diameter for s in species)
         if self.partitions is None and self.compartments is None and largest >= min(
