@@ -148,18 +148,26 @@ def test_a_run_above_the_warning_size_warns_first_and_goes_on(tmp_path, capsys, 
 
     monkeypatch.setattr(preflight, "WARN_BYTES", 1000)
     out = tmp_path / "r.h5"
-    status = main(["simulate", *TINY, "--collisions", "20", "--out", str(out)])
-    err = capsys.readouterr().err
-    assert status == 0, err
-    lines = err.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("granular-clock: warning: "), err
+    loud = [word for word in TINY if word != "--quiet"]
+    status = main(["simulate", *loud, "--collisions", "20", "--log-interval", "0", "--out",
+                   str(out)])
+    captured = capsys.readouterr()
+    assert status == 0, captured.err
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("granular-clock: warning: "), captured.err
     assert "projected" in lines[0]
-    assert out.exists()
+    assert out.exists() and captured.out.startswith(f"wrote {out}")
+    # --quiet: no warning either
+    assert main(["simulate", *TINY, "--collisions", "20", "--out", str(out),
+                 "--overwrite"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def test_a_small_run_warns_about_nothing(tmp_path, capsys):
     out = tmp_path / "r.h5"
-    assert main(["simulate", *TINY, "--collisions", "20", "--out", str(out)]) == 0
+    loud = [word for word in TINY if word != "--quiet"]
+    assert main(["simulate", *loud, "--collisions", "20", "--log-interval", "0", "--out",
+                 str(out)]) == 0
     assert capsys.readouterr().err == ""
 
 

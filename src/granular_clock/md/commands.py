@@ -61,7 +61,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace existing output files (otherwise refused)")
     p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no log lines")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar, no log lines, no warning of a large projected "
+                   "file size (errors are still printed)")
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary of the run (path, t, collisions, samples, "
                    "rate after compilation, ...) instead of the summary line")
@@ -404,7 +406,7 @@ def simulate_command(args: argparse.Namespace) -> int:
         forking = False
     if args.plot:
         check_plot(args.plot, overwrite=args.overwrite or bool(args.resume))
-    warning = size_warning(config)
+    warning = None if args.quiet else size_warning(config)
     if warning is not None:
         print(f"granular-clock: warning: {warning}", file=sys.stderr)
     progress = RateMeter(_progress(args, config, start_t, start_c))
