@@ -176,13 +176,11 @@ def config_from_args(args: argparse.Namespace):
     # the species of --n-small/--n-big/--size-ratio go in before the one validation,
     # which checks them against the box (the file's or default species may not fit it)
     given = data.get("species")
-    if given is not None and not isinstance(given, list | tuple):
-        return SimulationConfig.from_dict(data)  # (refused there, with its message)
-    current = (paper_species() if given is None
-               else tuple(_species_from_mapping(s) for s in given))
-    species = _species_from_flags(args, current)
-    if species is not None:
-        data["species"] = species
+    if (args.n_small is not None or args.n_big is not None or args.size_ratio is not None) \
+            and (given is None or isinstance(given, list | tuple)):
+        current = (paper_species() if given is None
+                   else tuple(_species_from_mapping(s) for s in given))
+        data["species"] = _species_from_flags(args, current)
     return SimulationConfig.from_dict(data)
 
 
