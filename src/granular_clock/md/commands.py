@@ -61,7 +61,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--overwrite", action="store_true",
                    help="replace existing output files (otherwise refused)")
     p.add_argument("--plot", metavar="PNG", help="also draw n_left against time")
-    p.add_argument("--quiet", action="store_true", help="no progress bar, no log lines")
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar, no log lines, no warning of a large projected "
+                   "file size (errors are still printed)")
     p.add_argument("--json", action="store_true",
                    help="print a JSON summary of the run (path, t, collisions, samples, "
                    "rate after compilation, ...) instead of the summary line")
@@ -150,7 +152,13 @@ def config_from_args(args: argparse.Namespace):
     the file give ``duration`` or ``collisions``, so ``--collisions`` alone (or a
     file with only ``collisions``) means no duration limit.
     """
-    from granular_clock.config import FLOOR_KEYS, SimulationConfig, read_toml
+    from granular_clock.config import (
+        FLOOR_KEYS,
+        SimulationConfig,
+        _species_from_mapping,
+        paper_species,
+        read_toml,
+    )
 
     data = read_toml(args.config) if args.config else {}
     flags = flag_settings(args)
@@ -165,20 +173,28 @@ def config_from_args(args: argparse.Namespace):
     data.update(flags)
     if "collisions" in flags and "duration" not in flags and "duration" not in data:
         data["duration"] = None
-    base = SimulationConfig.from_dict(data)
-    species = _species_from_flags(args, base)
-    return base if species is None else base.replace(species=species)
+    # the species of --n-small/--n-big/--size-ratio go in before the one validation,
+    # which checks them against the box (the file's or default species may not fit it)
+    given = data.get("species")
+    if (args.n_small is not None or args.n_big is not None or args.size_ratio is not None) \
+            and (given is None or isinstance(given, list | tuple)):
+        current = (paper_species() if given is None
+                   else tuple(_species_from_mapping(s) for s in given))
+        data["species"] = _species_from_flags(args, current)
+    return SimulationConfig.from_dict(data)
 
 
-def _species_from_flags(args: argparse.Namespace, base) -> tuple | None:
-    """The species after ``--n-small/--n-big/--size-ratio`` (``None``: unchanged)."""
+def _species_from_flags(args: argparse.Namespace, current) -> tuple | None:
+    """The species after ``--n-small/--n-big/--size-ratio`` applied to ``current``
+    (a configuration or its species; ``None``: unchanged)."""
     from granular_clock.config import Species
 
     if args.n_small is None and args.n_big is None and args.size_ratio is None:
         return None
-    if len(base.species) != 2:
+    species = tuple(getattr(current, "species", current))
+    if len(species) != 2:
         raise UserInputError("--n-small/--n-big/--size-ratio need a two-species system")
-    small, big = base.species
+    small, big = species
     return (
         Species(small.name, args.n_small if args.n_small is not None else small.count,
                 small.diameter, small.mass),
@@ -358,7 +374,7 @@ def _finite(value: float) -> float | None:
 
 
 def simulate_command(args: argparse.Namespace) -> int:
-    from granular_clock.io.preflight import check_output, check_plot
+    from granular_clock.io.preflight import check_output, check_plot, size_warning
     from granular_clock.md.run import RunInterrupted, simulate
 
     if args.log_interval < 0 or not math.isfinite(args.log_interval):
@@ -392,6 +408,9 @@ def simulate_command(args: argparse.Namespace) -> int:
     if args.plot is not None:
         # a resume in place draws its figure again; a fork's is a new output
         check_plot(args.plot, overwrite=args.overwrite or (source is not None and not forking))
+    warning = None if args.quiet else size_warning(config)
+    if warning is not None:
+        print(f"granular-clock: warning: {warning}", file=sys.stderr)
     progress = RateMeter(_progress(args, config, start_t, start_c))
     try:
         result = simulate(config, out=out, resume=source if source is not None else False,
