@@ -13,11 +13,14 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed-stamp
 # numba's cache=True does not notice edits to a kernel's callees in other files:
 # one cache folder per content hash of the sources makes every edit a fresh build.
+# The granular-clock command defaults NUMBA_CACHE_DIR to the same folder
+# (<venv>/numba-cache/<hash>, src/granular_clock/md/warmup.py), so that a plain
+# .venv/bin/granular-clock run uses the cache `make warmup` wrote (docs/install.md).
 SRC_HASH := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) 2>/dev/null | sha1sum | cut -c1-12)
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(SRC_HASH)
 export MPLBACKEND := Agg
 
-.PHONY: run test lint typecheck docs smoke smoke-python bench mutants clean
+.PHONY: run warmup test lint typecheck docs smoke smoke-python bench mutants clean
 
 # every install is pinned by constraints.txt (pyproject.toml holds the ranges)
 $(STAMP): pyproject.toml constraints.txt
@@ -26,12 +29,16 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/python -m pip install --quiet -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
 
-run: $(STAMP)
+# compile the kernels into numba's cache once (about a minute; a second when warm)
+warmup: $(STAMP)
+	$(BIN)/granular-clock warmup
+
+run: warmup
 	mkdir -p runs
 	$(BIN)/granular-clock simulate --overwrite --out runs/default.h5 --plot runs/default_n_left.png
 	$(BIN)/granular-clock analyze runs/default.h5
 
-test: $(STAMP)
+test: warmup
 	$(BIN)/ruff check src tests benchmarks mutation
 	$(BIN)/mypy
 	$(BIN)/python -m pytest -q -rs -n 2 --dist loadfile

@@ -60,6 +60,9 @@ def register(subparsers: Any) -> None:
                    help="local worker processes (default: number of CPUs)")
     p.add_argument("--json", action="store_true", help="print the sweep as one JSON object")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no table")
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default="png",
+                   help="format of the figure bifurcation.<format>: png (default), or pdf "
+                   "or svg (vector)")
     p.set_defaults(handler=sweep_command, snapshot_interval=None)
 
 
@@ -112,7 +115,7 @@ def _format(value: Any) -> str:
 
 
 def format_table(result) -> str:
-    """Text table of a :class:`~granular_clock.analysis.sweep.SweepResult`."""
+    """Text table of a [`SweepResult`][granular_clock.analysis.sweep.SweepResult]."""
     if not result.rows:
         return "(no rows)"
     columns = [result.parameter] + [
@@ -189,6 +192,10 @@ def sweep_command(args: argparse.Namespace) -> int:
     analyze_kwargs = {"t_min": args.t_min} if args.t_min is not None else None
     from granular_clock.analysis.sweep import SweepInterrupted
 
+    if not args.quiet:
+        from granular_clock.md.warmup import notice_if_cold
+
+        notice_if_cold(sys.stderr)
     try:
         result = run_sweep(
             base, args.param, values, out_dir=out, scheduler=args.scheduler,
@@ -204,13 +211,11 @@ def sweep_command(args: argparse.Namespace) -> int:
         import pandas as pd
 
         pd.DataFrame(result.summary).to_csv(out / "sweep_summary.csv", index=False)
-    import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     ax = result.plot()
-    ax.figure.savefig(out / "bifurcation.png", dpi=120)
+    figure = out / f"bifurcation.{args.format}"
+    ax.figure.savefig(figure, dpi=120)
     plt.close(ax.figure)
     if args.json:
         print(json.dumps(result.to_dict(), allow_nan=False))
@@ -218,6 +223,6 @@ def sweep_command(args: argparse.Namespace) -> int:
         print(format_table(result))
         if replicas:
             print(format_summary(result))
-        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {out / 'bifurcation.png'}"
+        print(f"wrote {out / 'sweep.csv'}, {out / 'sweep.json'}, {figure}"
               + (f", {out / 'sweep_summary.csv'}" if replicas else ""))
     return 0

@@ -72,9 +72,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def add_config_arguments(p: argparse.ArgumentParser, *, per_run: str = "") -> None:
-    """The flags that build a :class:`SimulationConfig` (read by
-    :func:`config_from_args`); ``per_run`` qualifies the run-length flags' help
-    (e.g. ``" of each run"``)."""
+    """The flags that build a [`SimulationConfig`][granular_clock.config.SimulationConfig] (read by
+    [`config_from_args`][granular_clock.md.commands.config_from_args]); ``per_run`` qualifies the
+    run-length flags' help (e.g. ``" of each run"``)."""
     p.add_argument("--config", metavar="TOML", help="configuration file (see README)")
     p.add_argument("--gamma", type=float, help="energy input T_G/(m g H) (default 0.58)")
     p.add_argument("--alpha", type=float, help="restitution coefficient in (0, 1] (0.95)")
@@ -143,7 +143,8 @@ def flag_settings(args: argparse.Namespace) -> dict[str, object]:
 
 
 def config_from_args(args: argparse.Namespace):
-    """The :class:`SimulationConfig` given by the flags, ``--config`` and the defaults.
+    """The [`SimulationConfig`][granular_clock.config.SimulationConfig] given by the flags,
+    ``--config`` and the defaults.
 
     Precedence: a flag over the TOML file over the defaults.  The stop criteria
     are a pair: the default ``duration`` applies only when neither the flags nor
@@ -244,7 +245,8 @@ def resume_config(args: argparse.Namespace, saved, source: Path):
 
 
 class TerminalProgress(ProgressBar):
-    """The terminal's bar: :class:`granular_clock.progress.ProgressBar` (``tqdm.auto``,
+    """The terminal's bar:
+    [`granular_clock.progress.ProgressBar`][granular_clock.progress.ProgressBar] (``tqdm.auto``,
     so the text bar on a terminal).
 
     A resumed run's bar starts at the saved state (tqdm's ``initial``), so its
@@ -253,9 +255,17 @@ class TerminalProgress(ProgressBar):
 
 
 class LogProgress:
-    """A :mod:`logging` line every ``interval`` wall seconds (for batch jobs, whose
+    """A ``logging`` line every ``interval`` wall seconds (for batch jobs, whose
     stderr is a file): simulated time, collisions, collisions/s and ETA of this
-    session."""
+    session.
+
+    The rate and the ETA are measured from the end of the first call into the
+    compiled loop (which compiles the kernels, or loads them from numba's cache),
+    and the first line comes ``interval`` seconds after it, so no line counts the
+    compilation.  Each line shows the run's bounds: ``t = 12.5 / 200`` for a
+    duration, ``1,234 / 10,000 collisions`` for a collision count (both when the
+    run has both).
+    """
 
     def __init__(self, config, interval: float, start_time: float = 0.0,
                  start_collisions: int = 0) -> None:
@@ -264,11 +274,15 @@ class LogProgress:
         self.log = logging.getLogger("granular_clock.progress")
         self.config = config
         self.interval = interval
-        self.start = (time.perf_counter(), start_time, start_collisions)
-        self.last = self.start[0]
+        self.start: tuple[float, float, int] | None = None
+        self.last = math.nan
 
     def __call__(self, t: float, collisions: int) -> None:
         now = time.perf_counter()
+        if self.start is None:  # the end of the first call: compiled from here on
+            self.start = (now, t, collisions)
+            self.last = now
+            return
         if now - self.last < self.interval:
             return
         self.last = now
@@ -280,9 +294,14 @@ class LogProgress:
             eta = (self.config.duration - t) * elapsed / (t - t0)
         if self.config.collisions is not None and collisions > c0:
             eta = min(eta, (self.config.collisions - collisions) * elapsed / (collisions - c0))
-        goal = (f"{self.config.duration:g}" if self.config.duration is not None else "-")
-        self.log.info("t = %.6g / %s, %d collisions, %.0f collisions/s, ETA %s", t, goal,
-                      collisions, rate, _duration_text(eta))
+        where = f"t = {t:.6g}"
+        if self.config.duration is not None:
+            where += f" / {self.config.duration:g}"
+        where += f", {collisions:,}"
+        if self.config.collisions is not None:
+            where += f" / {self.config.collisions:,}"
+        self.log.info("%s collisions, %.0f collisions/s, ETA %s", where, rate,
+                      _duration_text(eta))
 
     def close(self) -> None:
         pass
@@ -389,16 +408,21 @@ def simulate_command(args: argparse.Namespace) -> int:
     if args.plot:
         check_plot(args.plot, overwrite=args.overwrite or bool(args.resume))
     progress = RateMeter(_progress(args, config, start_t, start_c))
+    from granular_clock.md import warmup
+
+    warmup.announce_to(None if args.quiet else sys.stderr)  # before compiling, if cold
     try:
         result = simulate(config, out=out, resume=source if source is not None else False,
                           progress=progress, overwrite=args.overwrite or bool(source),
                           command=getattr(args, "command_line", None))
     except RunInterrupted as exc:
+        warmup.announce_to(None)
         progress.close()
         print(f"granular-clock: {exc}; checkpoint saved in {out}; continue with "
               f"'granular-clock simulate --resume {out}'", file=sys.stderr)
         return 128 + int(exc.signum) if exc.signum != signal.SIGINT else 130
     finally:
+        warmup.announce_to(None)
         progress.close()
     rate = progress.rate
     ts = result.timeseries
@@ -423,9 +447,6 @@ def simulate_command(args: argparse.Namespace) -> int:
               f"collisions, {len(ts['t'])} samples, {speed} (set-up and compilation: "
               f"{progress.first_call_seconds:.2f} s)")
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
         ax = result.plot()
         try:
             ax.figure.savefig(args.plot, dpi=120)

@@ -1,8 +1,8 @@
-"""The Python front of the engine: :class:`Simulation`.
+"""The Python front of the engine: [`Simulation`][granular_clock.md.simulation.Simulation].
 
 It owns validation, the static description of the system (radii, masses, cells)
 and the dynamic state arrays, and calls the compiled loop of
-:mod:`granular_clock.md.engine`.  A notebook uses it directly::
+``granular_clock.md.engine``.  A notebook uses it directly::
 
     sim = Simulation(SimulationConfig(gamma=0.58))
     sim.advance(100.0)
@@ -38,16 +38,17 @@ from granular_clock.md.state import (
     saved_shapes,
     saved_state,
 )
+from granular_clock.md.warmup import announce
 
 EVENT_KINDS = engine.EVENT_KINDS
 
 #: Gap, in sigma1, that a disc leaving the partition's tip or an elastic floor
 #: always clears (its normal speed is at least ``sqrt(2 g REST_GAP)``): bounds the
 #: bounce rate of a disc resting on a fixed point under gravity.  See
-#: :mod:`granular_clock.md.engine`.
+#: ``granular_clock.md.engine``.
 REST_GAP = 1e-9
 
-#: Return values of :meth:`Simulation.step`.
+#: Return values of [`Simulation.step`][granular_clock.md.simulation.Simulation.step].
 STOPPED_BY_TIME = 0
 STOPPED_BY_COLLISIONS = 1
 STOPPED_BY_EVENTS = 2
@@ -223,7 +224,7 @@ class Simulation:
 
         Cells, events and the queue are rebuilt; collision counters, TC clocks and
         event counts start afresh; the random stream is kept unless ``rng`` (a
-        uint64[4] state of :mod:`granular_clock.md.rng`) is given.  The caller is
+        uint64[4] state of ``granular_clock.md.rng``) is given.  The caller is
         responsible for a valid (non-overlapping, inside the box) configuration.
         """
         state = empty_state(self.n, int(self.levels["n_cells"]))
@@ -235,6 +236,7 @@ class Simulation:
         fd[:, layout.RADIUS] = self.radius
         state["idisc"][:, layout.SPECIES] = self.species
         state["clock"][0] = t
+        announce()  # the notice of a cold numba cache, if asked for (md/warmup.py)
         engine.initialise(float(t), fd, state["idisc"], state["heads"], state["tree"],
                           state["tree_t"], self.fp, self.grid, self._scratch, self.plate)
         self.state = state
@@ -280,7 +282,7 @@ class Simulation:
 
     def disc(self, name: str) -> np.ndarray:
         """View of one per-disc column of the state (``"x"``, ``"counter"``, ...;
-        names in :mod:`granular_clock.md.layout`), shape [N]; ``"mass"`` is a
+        names in ``granular_clock.md.layout``), shape [N]; ``"mass"`` is a
         read-only copy (masses are the species')."""
         if name == "mass":
             # the species' (the engine keeps no per-disc mass): a read-only copy
@@ -306,7 +308,7 @@ class Simulation:
 
     @property
     def event_counts(self) -> dict[str, int]:
-        """Events so far by kind (see :data:`EVENT_KINDS`)."""
+        """Events so far by kind (see ``EVENT_KINDS``)."""
         return {k: int(v) for k, v in zip(EVENT_KINDS, self.state["counts"], strict=True)}
 
     def advance(self, t_stop: float, max_collisions: int | None = None) -> bool:
@@ -325,8 +327,8 @@ class Simulation:
         disc--disc collisions in total, or ``max_events`` more events of any kind,
         whichever comes first.
 
-        Returns :data:`STOPPED_BY_TIME` (0), :data:`STOPPED_BY_COLLISIONS` (1) or
-        :data:`STOPPED_BY_EVENTS` (2; the clock is then at the last event, before
+        Returns ``STOPPED_BY_TIME`` (0), ``STOPPED_BY_COLLISIONS`` (1) or
+        ``STOPPED_BY_EVENTS`` (2; the clock is then at the last event, before
         ``t_stop``).  The event budget bounds the wall time of the call whatever
         the dynamics, so a caller serves signals and progress in time.
         """
@@ -336,6 +338,7 @@ class Simulation:
         limit = big if max_collisions is None else int(max_collisions)
         events = big if max_events is None else int(max_events)
         s = self.state
+        announce()  # the notice of a cold numba cache, if asked for (md/warmup.py)
         while True:
             status = int(engine.run_events(
                 float(t_stop), limit, events, s["fdisc"], s["idisc"], s["heads"], s["tree"],
@@ -356,11 +359,12 @@ class Simulation:
     def take_crossings(self) -> dict[str, np.ndarray]:
         """The crossings recorded since the last call (and forgotten here): every
         passage of a disc's centre from one compartment to another, found when the
-        disc's flight was next brought forward (see :mod:`granular_clock.md.engine`).
+        disc's flight was next brought forward (see ``granular_clock.md.engine``).
 
         Returns ``t`` [k] (exact time, float64), ``disc``, ``species``, ``from`` and
         ``to`` [k] (int64), sorted by time.  Crossings since a disc's last event are
-        not in it yet: :meth:`pending_crossings` gives them.
+        not in it yet:
+        [`pending_crossings`][granular_clock.md.simulation.Simulation.pending_crossings] gives them.
         """
         from granular_clock.md.crossings import join_records
 
@@ -370,7 +374,8 @@ class Simulation:
 
     def pending_crossings(self) -> dict[str, np.ndarray]:
         """The crossings made since each disc's last event, up to now (the engine
-        records them at the disc's next event): same keys as :meth:`take_crossings`."""
+        records them at the disc's next event): same keys as
+        [`take_crossings`][granular_clock.md.simulation.Simulation.take_crossings]."""
         from granular_clock.md.crossings import pending_crossings
 
         fd = self.state["fdisc"]
@@ -447,7 +452,7 @@ class Simulation:
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Copies of the dynamic arrays, in their saved form (a checkpoint: see
-        :mod:`granular_clock.md.state`)."""
+        ``granular_clock.md.state``)."""
         return saved_state(self.state, self.mass)
 
 
