@@ -2,15 +2,28 @@
 
 The package follows Lambiotte, Salazar & Brenig, *From particle segregation to the
 granular clock*: an event-driven simulation of a binary mixture of inelastic hard
-discs (:mod:`granular_clock.md`), the four-variable empirical model
-(:mod:`granular_clock.model`), signal analysis (:mod:`granular_clock.analysis`),
-files (:mod:`granular_clock.io`) and figures (:mod:`granular_clock.plots`).
+discs (``granular_clock.md``), the four-variable empirical model
+([`granular_clock.model`][granular_clock.model]), signal analysis
+([`granular_clock.analysis`][granular_clock.analysis]),
+files (``granular_clock.io``) and figures ([`granular_clock.plots`][granular_clock.plots]).
 
 The names most work needs are here::
 
     from granular_clock import SimulationConfig, simulate, open_run, analyze
     result = simulate(SimulationConfig(gamma=0.58, duration=2000.0), out="run.h5")
     analyze(open_run("run.h5"))["regime"]
+
+and a run with an observable of one's own and an action every 50 time units
+(``Run``, ``Observable`` and ``Periodic`` are here too)::
+
+    from granular_clock import Observable, Periodic, Run
+    from granular_clock.md.operations import Action
+    run = Run(SimulationConfig(duration=200.0), out="run.h5")
+    run.add_observable(Observable("kinetic_energy",
+                                  lambda sim, observed: sim.energy()["kinetic"],
+                                  units="m g sigma1"))
+    run.add(Action(lambda run: print(run.sim.time), Periodic(50.0)))
+    run.run().to_xarray()["kinetic_energy"]
 
 Importing the package is cheap and changes nothing in the process: each name
 below is imported from its module on first use (so ``import granular_clock``
@@ -20,7 +33,7 @@ and how the Makefile keeps it fresh.)
 
 Units throughout: lengths in small-disc diameters ``sigma1``, masses in ``m``,
 gravity ``g = 1``, so times are in ``sqrt(sigma1 / g)`` and energies in
-``m g sigma1`` (:mod:`granular_clock.units` is a :mod:`pint` registry of them).
+``m g sigma1`` ([`granular_clock.units`][granular_clock.units] is a ``pint`` registry of them).
 """
 
 import importlib as _importlib
@@ -39,6 +52,9 @@ _EXPORTS: dict[str, str] = {
     "simulate": "granular_clock.md.run",
     "RunResult": "granular_clock.md.run",
     "RunInterrupted": "granular_clock.md.run",
+    "Run": "granular_clock.md.run",
+    "Observable": "granular_clock.md.operations",
+    "Periodic": "granular_clock.md.triggers",
     # files
     "open_run": "granular_clock.io.runfile",
     "read_run": "granular_clock.io.runfile",
@@ -66,7 +82,10 @@ __all__ = [
     "FileFormatError",
     "ModelParams",
     "Partition",
+    "Observable",
+    "Periodic",
     "ProgressBar",
+    "Run",
     "RunData",
     "RunInterrupted",
     "RunResult",
@@ -103,8 +122,10 @@ if _typing.TYPE_CHECKING:  # pragma: no cover - for type checkers and IDEs only
     from granular_clock.io.runfile import RunData, open_timeseries, read_run
     from granular_clock.io.runfile import read_run as open_run
     from granular_clock.io.xyz import write_xyz
-    from granular_clock.md.run import RunInterrupted, RunResult, simulate
+    from granular_clock.md.operations import Observable
+    from granular_clock.md.run import Run, RunInterrupted, RunResult, simulate
     from granular_clock.md.simulation import Simulation
+    from granular_clock.md.triggers import Periodic
     from granular_clock.model.equations import ModelParams
     from granular_clock.model.integrate import simulate_model
     from granular_clock.progress import ProgressBar

@@ -134,3 +134,20 @@ def test_a_fold_curve_ending_in_a_vanishing_cycle_is_marked_at_either_end(revers
     marks = crossings([Curve("LPC", q, A, extra)])
     assert marks == [{"curves": ["LPC", "vanishing cycle"], "q": 2.145, "A": 1.462,
                       "period": 7362.0}]
+
+
+def test_model_cycles_without_a_range_finds_the_hopf_point_at_R_4(tmp_path, capsys):
+    """``model cycles --R 4``: the symmetric Hopf point lies above 2.2, the end of
+    the fixed default range this command had; without a range it takes the range
+    ``model bifurcation`` takes, [0.85 A_first, 1.15 A_last] of the symmetric
+    state's bifurcations, and starts the branch at that Hopf point."""
+    A_h, _ = hopf_point(4.0)
+    assert A_h > 2.2
+    assert main(["model", "cycles", "--R", "4", "--period-max", "40", "--intervals", "16",
+                 "--json", "--out", str(tmp_path)]) == 0
+    data = json.loads(capsys.readouterr().out)
+    lo, hi = range_containing(all_symmetric_bifurcations(4.0, 0.1))
+    assert data["A_range"] == pytest.approx([lo, hi], rel=1e-12)
+    assert lo < A_h < hi
+    first = data["branch"]["p"][0]
+    assert first == pytest.approx(A_h, rel=1e-3)

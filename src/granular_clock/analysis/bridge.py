@@ -1,14 +1,16 @@
 """From the simulation to the model and back: each run's escape rates fitted
-(:mod:`granular_clock.analysis.fluxes`), the fitted model's attractor measured
-(:func:`granular_clock.model.cycles.measure_cycle`), and its regime, period and
-phase lag set beside the run's own (:func:`granular_clock.analysis.runs.analyze`).
+([`granular_clock.analysis.fluxes`][granular_clock.analysis.fluxes]), the fitted model's attractor
+measured ([`granular_clock.model.cycles.measure_cycle`][granular_clock.model.cycles.measure_cycle]),
+and its
+regime, period and phase lag set beside the run's own
+([`granular_clock.analysis.runs.analyze`][granular_clock.analysis.runs.analyze]).
 
 Units: the model's time is ``k0`` times the simulation's, so its period in
 simulation time units is ``T_model / k0``.  Phase lags are of the big discs
 behind the small ones, in cycles in ``(-1/2, 1/2]``, for both.  The model's
 regime: ``periodic`` when integration finds a limit cycle, else ``asymmetric``
 when its fixed point reached has ``|n - 1/2|`` or ``|m - 1/2|`` above
-:data:`ASYMMETRY`, else ``homogeneous``.  ``A_threshold``: the largest ``A`` at
+``ASYMMETRY``, else ``homogeneous``.  ``A_threshold``: the largest ``A`` at
 which the model's symmetric state is unstable at the fitted ``R`` and ``lam``
 (the fitted ``A`` must lie below it for the model to leave the homogeneous
 state).
@@ -175,10 +177,6 @@ def write_comparison(rows: list[dict[str, Any]], out: str | Path) -> None:
 def plot_comparison(rows: list[dict[str, Any]], path: str | Path | None = None):
     """Fitted ``A``, ``R``, ``lam`` against ``gamma`` (bootstrap error bars), and the
     period and phase lag of the simulation beside the fitted model's."""
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     rows = sorted(rows, key=lambda r: r["gamma"])

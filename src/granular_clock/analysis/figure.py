@@ -37,10 +37,6 @@ def plot_signal_analysis(
     -------
     matplotlib Figure
     """
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
     t_all, x_all, _ = as_signal(t, n_left)

@@ -119,11 +119,8 @@ def read_search(out_dir: str | Path, boxes: Sequence[Box] = BOXES
 
 def plot_search(results: Sequence[tuple[Box, Sequence[dict[str, Any]]]],
                 path: str | Path | None = None):
-    """The regime map of the search (:func:`granular_clock.plots.sweep.plot_regime_map`)."""
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
+    """The regime map of the search
+    ([`granular_clock.plots.sweep.plot_regime_map`][granular_clock.plots.sweep.plot_regime_map])."""
     import matplotlib.pyplot as plt
 
     from granular_clock.plots.sweep import plot_regime_map

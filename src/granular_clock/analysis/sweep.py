@@ -1,11 +1,11 @@
 """Parameter sweeps: many independent runs, one per parameter value, in parallel.
 
-:func:`run_sweep` runs one event-driven simulation per point (a parameter value
-and a seed), each into its own file of ``out_dir``, through the
-:mod:`concurrent.futures` interface: local processes by default
-(:class:`~concurrent.futures.ProcessPoolExecutor`), or a Dask cluster when given
+[`run_sweep`][granular_clock.analysis.sweep.run_sweep] runs one event-driven simulation per point (a
+parameter value and a seed), each into its own file of ``out_dir``, through the
+``concurrent.futures`` interface: local processes by default
+(``ProcessPoolExecutor``), or a Dask cluster when given
 the scheduler's address.  Each worker simulates, analyses the run with
-:func:`~granular_clock.analysis.summary.analyze_signal` and returns one row of
+[`analyze_signal`][granular_clock.analysis.summary.analyze_signal] and returns one row of
 the sweep's table::
 
     base = SimulationConfig(duration=5000.0)
@@ -20,8 +20,9 @@ finished points are read back, points with a checkpoint are resumed, the others
 are started.  A different sweep in the same folder is refused.  See
 ``docs/sweeps.md``.
 
-:func:`one_component_sweep` is the one-component Maxwell demon (paper, section
-2): a single species, swept in ``gamma``, whose asymmetry ``|n - 1/2|`` is the
+[`one_component_sweep`][granular_clock.analysis.sweep.one_component_sweep] is the one-component
+Maxwell demon (paper, section 2): a single species, swept in ``gamma``, whose asymmetry
+``|n - 1/2|`` is the
 order parameter of the Eggers pitchfork.
 """
 
@@ -62,7 +63,8 @@ IGNORED_ON_RESUME = ("checkpoint_interval",)
 
 
 def sweepable_parameters() -> list[str]:
-    """Names of the :class:`SimulationConfig` fields :func:`run_sweep` accepts."""
+    """Names of the [`SimulationConfig`][granular_clock.config.SimulationConfig] fields
+    [`run_sweep`][granular_clock.analysis.sweep.run_sweep] accepts."""
     return [f.name for f in dataclasses.fields(SimulationConfig) if f.name not in NOT_SWEEPABLE]
 
 
@@ -102,7 +104,7 @@ class SweepResult:
     Attributes
     ----------
     parameter : str
-        The swept :class:`SimulationConfig` field.
+        The swept [`SimulationConfig`][granular_clock.config.SimulationConfig] field.
     values : list
         Parameter value of each point, in the order given.
     seeds : list of int
@@ -112,7 +114,8 @@ class SweepResult:
     out_dir : Path
         The sweep folder.
     rows : list of dict
-        JSON-able row of each point (see :func:`run_sweep`), in point order.
+        JSON-able row of each point (see [`run_sweep`][granular_clock.analysis.sweep.run_sweep]), in
+        point order.
     """
 
     parameter: str
@@ -128,13 +131,14 @@ class SweepResult:
 
     @property
     def table(self):
-        """The rows as a :class:`pandas.DataFrame` (``None`` cells are NaN)."""
+        """The rows as a ``pandas.DataFrame`` (``None`` cells are NaN)."""
         import pandas as pd
 
         return pd.DataFrame(self.rows)
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write :attr:`table` as CSV; returns the path."""
+        """Write [`table`][granular_clock.analysis.sweep.SweepResult.table] as CSV; returns the
+        path."""
         path = Path(path)
         self.table.to_csv(path, index=False)
         return path
@@ -155,7 +159,8 @@ class SweepResult:
     @property
     def summary(self) -> list[dict[str, Any]]:
         """One row per value over its replicas: means, standard errors (``*_se``)
-        and counts (``*_n``); see :func:`granular_clock.analysis.replicas.summarize`."""
+        and counts (``*_n``); see
+        [`granular_clock.analysis.replicas.summarize`][granular_clock.analysis.replicas.summarize]."""
         from granular_clock.analysis.replicas import summarize
 
         return summarize(self.rows, self.parameter) if self.rows else []
@@ -163,7 +168,7 @@ class SweepResult:
     def onset(self) -> dict[str, Any]:
         """The onset of the oscillation (``gamma*`` for a sweep of ``gamma``) per
         species, with a 95 % interval from the replicas
-        (:func:`granular_clock.analysis.replicas.oscillation_onset`)."""
+        ([`granular_clock.analysis.replicas.oscillation_onset`][granular_clock.analysis.replicas.oscillation_onset])."""
         from granular_clock.analysis.replicas import oscillation_onset
 
         return {name: oscillation_onset(self.rows, self.parameter, name)
@@ -172,7 +177,7 @@ class SweepResult:
     def freezing(self) -> dict[str, Any]:
         """Where the replicas freeze in an asymmetric state (``gamma**`` for a sweep
         of ``gamma``), with a 95 % interval from the replicas
-        (:func:`granular_clock.analysis.replicas.freezing_point`)."""
+        ([`granular_clock.analysis.replicas.freezing_point`][granular_clock.analysis.replicas.freezing_point])."""
         from granular_clock.analysis.replicas import freezing_point
 
         return freezing_point(self.rows, self.parameter) if self.rows else {}
@@ -192,7 +197,9 @@ class SweepResult:
     def plot(self, ax=None, **kwargs: Any):
         """Bifurcation diagram: oscillation amplitude and ``A_asym`` against the parameter.
 
-        See :func:`granular_clock.plots.sweep.plot_bifurcation`; returns the axes.
+        See
+        [`plot_bifurcation`][granular_clock.plots.sweep.plot_bifurcation];
+        returns the axes.
         """
         from granular_clock.plots.sweep import plot_bifurcation
 
@@ -321,8 +328,8 @@ def sweep_row(
     return {k: _finite(v) for k, v in row.items()}
 
 
-#: Set in each local worker process by :func:`_init_worker`: once set, the
-#: sweep is stopping and a worker starts no new point.
+#: Set in each local worker process by [`_init_worker`][granular_clock.analysis.sweep._init_worker]:
+#: once set, the sweep is stopping and a worker starts no new point.
 _STOP: Any = None
 
 
@@ -350,7 +357,8 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
     Parameters
     ----------
     task : mapping
-        ``config`` (dict of the point's :class:`SimulationConfig`), ``path`` (its
+        ``config`` (dict of the point's
+        [`SimulationConfig`][granular_clock.config.SimulationConfig]), ``path`` (its
         run file), ``parameter``, ``value``, ``seed``, ``analyze_kwargs``.
         Plain data only, so that it pickles to any worker; the run file's folder
         must be visible from the worker.
@@ -358,8 +366,8 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        The table row (:func:`sweep_row`); ``status`` is ``"run"`` (started
-        fresh), ``"resumed"`` (continued from a checkpoint) or ``"read"`` (the
+        The table row ([`sweep_row`][granular_clock.analysis.sweep.sweep_row]); ``status`` is
+        ``"run"`` (started fresh), ``"resumed"`` (continued from a checkpoint) or ``"read"`` (the
         file was already complete; ``wall_seconds`` is then ``None``).
     """
     from granular_clock.analysis.summary import analyze_signal
@@ -462,7 +470,8 @@ class SweepInterrupted(KeyboardInterrupt):
 
 
 class _TermAsInterrupt:
-    """In the main thread: SIGTERM and SIGINT raise :class:`SweepInterrupted`
+    """In the main thread: SIGTERM and SIGINT raise
+    [`SweepInterrupted`][granular_clock.analysis.sweep.SweepInterrupted]
     in the parent (which then stops its workers)."""
 
     def __enter__(self) -> _TermAsInterrupt:
@@ -484,8 +493,8 @@ class _TermAsInterrupt:
 def _shutdown(executor: Any, client: Any, stop: Any, *, graceful: bool) -> None:
     """End the workers.  Not ``graceful`` (an interruption): no new point starts,
     the points in progress get SIGTERM (they save a checkpoint and stop), and
-    whatever is still alive after :data:`STOP_GRACE` seconds is killed, so no
-    process is left behind."""
+    whatever is still alive after [`STOP_GRACE`][granular_clock.analysis.sweep.STOP_GRACE] seconds
+    is killed, so no process is left behind."""
     if client is not None:
         executor.shutdown(wait=False)
         client.close()
@@ -539,8 +548,10 @@ def _executor(scheduler: str | None, max_workers: int | None, n_tasks: int, *,
                                       initializer=_init_worker, initargs=(stop,)), None
     try:
         from distributed import Client
-    except ImportError as exc:  # pragma: no cover - distributed is a dependency
-        raise UserInputError("a Dask scheduler needs the 'distributed' package") from exc
+    except ImportError as exc:  # the `dask` extra is not installed
+        raise UserInputError(
+            f"--scheduler {scheduler!r} needs Dask's 'distributed' package, which is not "
+            "installed: pip install 'granular_clock[dask]'") from exc
     try:
         if scheduler.endswith(".json") and Path(scheduler).exists():
             client = Client(scheduler_file=scheduler, timeout=CONNECT_TIMEOUT)
@@ -570,8 +581,9 @@ def run_sweep(
     base : SimulationConfig
         Shared configuration; each point changes ``parameter`` and ``seed``.
     parameter : str
-        A :class:`SimulationConfig` field (default ``"gamma"``); not ``species``
-        or ``seed`` (see :func:`sweepable_parameters`).
+        A [`SimulationConfig`][granular_clock.config.SimulationConfig] field (default ``"gamma"``);
+        not ``species`` or ``seed`` (see
+        [`sweepable_parameters`][granular_clock.analysis.sweep.sweepable_parameters]).
     values : iterable
         Parameter value of each point.  A value may repeat with distinct seeds
         (replicas).
@@ -590,7 +602,7 @@ def run_sweep(
         A progress bar over the points on stderr (only if it is a terminal).
     analyze_kwargs : mapping, optional
         Extra keyword arguments of
-        :func:`~granular_clock.analysis.summary.analyze_signal` (``t_min``...).
+        [`analyze_signal`][granular_clock.analysis.summary.analyze_signal] (``t_min``...).
 
     Returns
     -------
@@ -698,7 +710,8 @@ def run_sweep(
 
 
 # ---------------------------------------------------------------------------- demon
-#: Default system of :func:`one_component_sweep` (see ``docs/sweeps.md``).
+#: Default system of [`one_component_sweep`][granular_clock.analysis.sweep.one_component_sweep] (see
+#: ``docs/sweeps.md``).
 ONE_COMPONENT_SPECIES = Species("disc", 300, 1.0)
 
 
@@ -717,7 +730,7 @@ def one_component_config(
 
     ``initial="random"``, so any asymmetry is spontaneous (the ``segregated``
     start would put every disc in box L).  Extra keyword arguments are other
-    :class:`SimulationConfig` fields.
+    [`SimulationConfig`][granular_clock.config.SimulationConfig] fields.
     """
     return SimulationConfig(
         species=(species,), W=W, H=H, alpha=alpha, duration=duration,
@@ -742,21 +755,22 @@ def one_component_sweep(
     out_dir : path
         Sweep folder.
     base : SimulationConfig, optional
-        Single-species configuration; default :func:`one_component_config`.
+        Single-species configuration; default
+        [`one_component_config`][granular_clock.analysis.sweep.one_component_config].
     t_min : float, optional
         Start of the stationary part; default half the run (the symmetry
         breaking's transient is slow and ``analyze_signal``'s automatic choice
         is tuned to the two-species clock).
     **kwargs
-        Passed to :func:`run_sweep` (``seeds``, ``scheduler``, ``max_workers``,
-        ``progress``).
+        Passed to [`run_sweep`][granular_clock.analysis.sweep.run_sweep] (``seeds``, ``scheduler``,
+        ``max_workers``, ``progress``).
 
     Returns
     -------
     SweepResult
         Column ``asymmetry_<name>`` is ``A_asym = <|n - 1/2|>``; draw it beside
         the Eggers pitchfork with
-        :func:`granular_clock.plots.sweep.plot_one_component`.
+        [`granular_clock.plots.sweep.plot_one_component`][granular_clock.plots.sweep.plot_one_component].
     """
     base = one_component_config() if base is None else base
     if len(base.species) != 1:

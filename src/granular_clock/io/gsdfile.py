@@ -9,7 +9,9 @@ One frame per snapshot (or the final state if the run has no snapshots), in the
   coordinates.  The box is not periodic (the run has walls), which the schema
   cannot say; freud's neighbour queries need a periodic box, so give freud a
   box twice as large, ``freud.box.Box(2 * W, 2 * H, is2D=True)``: periodic images
-  are then at least ``W`` away (``docs/files.md`` shows how).
+  are then at least ``W`` away.  A g(r) from freud's ``RDF`` in that box must then
+  be multiplied by ``W H / (2W 2H) = 1/4`` (freud divides by the density of the
+  box it is given; ``docs/files.md`` shows how).
 - ``particles/types`` = the species names, ``typeid`` the species of each disc,
   ``diameter``, ``mass``, ``velocity`` (``(vx, vy, 0)``); positions and velocities
   are float32 as the schema has them (a relative rounding of about 6e-8).
@@ -45,7 +47,7 @@ def write_gsd(run: RunData, path: str | Path, *, every: int = 1) -> int:
     Parameters
     ----------
     run : RunData
-        A run read with :func:`granular_clock.io.read_run`.
+        A run read with [`granular_clock.io.read_run`][granular_clock.io.runfile.read_run].
     path : str or Path
         Output file (replaced atomically if it exists).
     every : int
@@ -60,10 +62,19 @@ def write_gsd(run: RunData, path: str | Path, *, every: int = 1) -> int:
     ------
     ValueError
         If ``every`` is not a positive integer.
+    granular_clock.errors.UserInputError
+        If the ``gsd`` package (the ``gsd`` extra) is not installed.
     OSError
         If the file cannot be written.
     """
-    import gsd.hoomd
+    try:
+        import gsd.hoomd
+    except ImportError as exc:  # the `gsd` extra is not installed
+        from granular_clock.errors import UserInputError
+
+        raise UserInputError(
+            "the GSD export needs the 'gsd' package, which is not installed: "
+            "pip install 'granular_clock[gsd]'") from exc
 
     frames = xyz_frames(run, every=every)
     config = run.config

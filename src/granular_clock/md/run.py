@@ -1,8 +1,8 @@
 """Running a configured simulation to its end: sampling, snapshots, checkpoints,
 progress, interruption and resume.
 
-:func:`simulate` is the one entry point; the CLI's ``granular-clock simulate``
-calls it as a notebook would::
+[`simulate`][granular_clock.md.run.simulate] is the one entry point; the CLI's
+``granular-clock simulate`` calls it as a notebook would::
 
     result = simulate(SimulationConfig(gamma=0.58, duration=2000.0), out="run.h5")
     result.timeseries["n_left"]        # [samples, species]
@@ -10,7 +10,7 @@ calls it as a notebook would::
 Observables are sampled on the uniform grid ``t_k = k * sample_interval``
 (``t_0 = 0`` is the initial state).  Sampling never changes the trajectory
 (flights are lazy), and a checkpoint holds all of the engine's state (in its saved
-form, :mod:`granular_clock.md.state`), so a run stopped and resumed gives exactly
+form, ``granular_clock.md.state``), so a run stopped and resumed gives exactly
 the trajectory of the uninterrupted run.
 """
 
@@ -65,7 +65,8 @@ ProgressCallback = Callable[[float, int], None]
 
 
 class RunInterrupted(KeyboardInterrupt):
-    """Raised by :func:`simulate` after SIGINT/SIGTERM, once the checkpoint is saved."""
+    """Raised by [`simulate`][granular_clock.md.run.simulate] after SIGINT/SIGTERM, once the
+    checkpoint is saved."""
 
     def __init__(self, message: str, signum: int, path: Path | None) -> None:
         super().__init__(message)
@@ -103,8 +104,14 @@ class RunResult:
     crossings : dict or None
         Every passage of a disc's centre from one compartment to another up to the
         end (``t, disc, species, from, to`` [k], sorted by time: see
-        :mod:`granular_clock.md.crossings`); of the whole run, earlier sessions
-        included, when there is a file.
+        [`granular_clock.md.crossings`][granular_clock.md.crossings]); of the whole run, earlier
+        sessions included, when there is a file.
+    observable_attrs : dict
+        ``units`` and ``description`` of each observable added from Python
+        ([`Run.add_observable`][granular_clock.md.run.Run.add_observable]), by name: what its
+        dataset in the run file carries, and what
+        [`to_xarray`][granular_clock.md.run.RunResult.to_xarray] puts on its
+        variable.
     """
 
     config: SimulationConfig
@@ -119,6 +126,7 @@ class RunResult:
     history: list[dict[str, Any]] = field(default_factory=list)
     crossings: dict[str, np.ndarray] | None = None
     engine_seconds: float = 0.0
+    observable_attrs: dict[str, dict[str, str]] = field(default_factory=dict)
 
     @property
     def collisions(self) -> int:
@@ -135,11 +143,11 @@ class RunResult:
         return [s.name for s in self.config.species]
 
     def to_xarray(self) -> xarray.Dataset:
-        """The time series as an :class:`xarray.Dataset`, as
-        :func:`granular_clock.io.open_timeseries` gives them from the run file:
-        dimension ``t`` (an index coordinate, the T axis for cf_xarray),
+        """The time series as an ``xarray.Dataset``, as
+        [`granular_clock.io.open_timeseries`][granular_clock.io.runfile.open_timeseries] gives them
+        from the run file: dimension ``t`` (an index coordinate, the T axis for cf_xarray),
         ``species``, ``side``, ``compartment`` and ``kind``; CF ``units`` (pint
-        syntax, :data:`granular_clock.units.ureg`) and ``long_name`` on every
+        syntax, ``granular_clock.units.ureg``) and ``long_name`` on every
         variable of the layout; the other series with their own axes
         ``<name>_dim<k>``."""
         import xarray as xr
@@ -166,7 +174,7 @@ class RunResult:
                          "description": TIMESERIES_LAYOUT[key][3]}
             else:
                 dims = ("t", *(f"{key}_dim{k}" for k in range(1, value.ndim)))
-                attrs = {}
+                attrs = dict(self.observable_attrs.get(key, {}))
             for dim in dims[1:]:
                 if dim in labels:
                     coords[dim] = labels[dim]
@@ -266,8 +274,8 @@ def physical_memory() -> int:
 
 def memory_budget(config: SimulationConfig) -> tuple[int, int]:
     """``(samples, snapshots)`` a run may keep in memory: together at most
-    :data:`MEMORY_FRACTION` of this machine's memory (estimated with
-    :data:`SAMPLE_BYTES` and :data:`SNAPSHOT_DISC_BYTES`; unbounded if the
+    ``MEMORY_FRACTION`` of this machine's memory (estimated with
+    ``SAMPLE_BYTES`` and ``SNAPSHOT_DISC_BYTES``; unbounded if the
     memory is unknown).  The snapshots get the share their interval asks for."""
     limit = physical_memory() * MEMORY_FRACTION
     if not limit:
@@ -335,14 +343,14 @@ SAMPLE_BUFFER_ROWS = 100_000
 class Run:
     """A simulation plus the operations attached to it (the run's whole life).
 
-    :func:`simulate` builds one with the operations every run has — a
-    :class:`~granular_clock.md.operations.Sampler` on
+    [`simulate`][granular_clock.md.run.simulate] builds one with the operations every run has — a
+    [`Sampler`][granular_clock.md.operations.Sampler] on
     ``Periodic(config.sample_interval)``, a
-    :class:`~granular_clock.md.operations.SnapshotWriter` on
+    [`SnapshotWriter`][granular_clock.md.operations.SnapshotWriter] on
     ``Periodic(config.snapshot_interval)`` if set, a
-    :class:`~granular_clock.md.operations.Checkpointer` on
+    [`Checkpointer`][granular_clock.md.operations.Checkpointer] on
     ``WallClock(config.checkpoint_interval)`` when there is a file, and a
-    :class:`~granular_clock.md.operations.Progress` for the ``progress``
+    [`Progress`][granular_clock.md.operations.Progress] for the ``progress``
     callback — and runs it.  Build one yourself to add observables or actions::
 
         run = Run(config, out="run.h5")
@@ -350,14 +358,14 @@ class Run:
         run.add(Action(my_function, EveryCollisions(1_000_000)))
         result = run.run()
 
-    The parameters are those of :func:`simulate`.  The output is checked when
-    the run is made; the file is locked, created (or, on resume, rebuilt from
-    the source's committed prefix) when :meth:`run` starts.
+    The parameters are those of [`simulate`][granular_clock.md.run.simulate].  The output is checked
+    when the run is made; the file is locked, created (or, on resume, rebuilt from
+    the source's committed prefix) when [`run`][granular_clock.md.run] starts.
 
     Attributes
     ----------
     sim : Simulation or None
-        The simulation, once :meth:`run` has started.
+        The simulation, once [`run`][granular_clock.md.run] has started.
     operations : list of Operation
     sampler : Sampler
     """
@@ -426,7 +434,7 @@ class Run:
 
     # -- composing ---------------------------------------------------------------------
     def add(self, operation: Any) -> Any:
-        """Attach an operation (an :class:`~granular_clock.md.operations.Operation`);
+        """Attach an operation (an [`Operation`][granular_clock.md.operations.Operation]);
         returns it."""
         from granular_clock.md.operations import Operation
 
@@ -437,8 +445,8 @@ class Run:
         return operation
 
     def add_observable(self, observable: Any) -> None:
-        """Sample one more :class:`~granular_clock.md.operations.Observable` with the
-        time series (before :meth:`run`)."""
+        """Sample one more [`Observable`][granular_clock.md.operations.Observable] with the
+        time series (before [`run`][granular_clock.md.run])."""
         if self.sim is not None:
             raise UserInputError("add observables before the run starts")
         self.sampler.add(observable)
@@ -458,7 +466,8 @@ class Run:
 
     # -- running -----------------------------------------------------------------------
     def run(self) -> RunResult:
-        """Run to the stop condition; see :func:`simulate` for what is written."""
+        """Run to the stop condition; see [`simulate`][granular_clock.md.run.simulate] for what is
+        written."""
         from granular_clock.io.preflight import OutputLock
 
         lock = OutputLock(self.path) if self.path is not None else None
@@ -747,6 +756,8 @@ class Run:
 
     def _result(self, stopped_by: str, wall: float, collisions: int,
                 engine_seconds: float) -> RunResult:
+        from granular_clock.io.runfile import TIMESERIES_LAYOUT
+
         sim = self.sim
         if self._writer is not None:
             self._commit(complete=True, stopped_by=stopped_by)
@@ -780,6 +791,9 @@ class Run:
             history=self.history + self.changes,
             crossings=crossings,
             engine_seconds=engine_seconds,
+            observable_attrs={o.name: {"units": o.units, "description": o.description}
+                              for o in self.sampler.observables
+                              if o.name not in TIMESERIES_LAYOUT},
         )
 
 
@@ -798,13 +812,13 @@ def simulate(
 
     The run's life (documented in ``docs/files.md``, "Run lifecycle"): the
     output is checked before the first collision (folder, name, permission,
-    :func:`granular_clock.io.preflight.check_output`), the run file is locked
-    for the whole run (a second writer is refused), samples and snapshots are
-    appended to it at every checkpoint (:mod:`granular_clock.io.appender`: a
+    [`granular_clock.io.preflight.check_output`][granular_clock.io.preflight.check_output]), the run
+    file is locked for the whole run (a second writer is refused), samples and snapshots are
+    appended to it at every checkpoint (``granular_clock.io.appender``: a
     checkpoint's cost does not grow with the run, and a kill at any moment
     leaves a readable file holding everything up to the last checkpoint), and
     every writer adds an entry to its ``history`` (package version and command
-    line).  The run is a :class:`Run`; pass ``operations`` to attach more.
+    line).  The run is a [`Run`][granular_clock.md.run.Run]; pass ``operations`` to attach more.
 
     Parameters
     ----------
@@ -824,14 +838,16 @@ def simulate(
         Called as ``progress(time, collisions)`` after each call into the
         compiled loop (at least every ~0.5 s of wall time).
     handle_signals : bool
-        Catch SIGINT/SIGTERM, save a checkpoint, then raise :class:`RunInterrupted`.
+        Catch SIGINT/SIGTERM, save a checkpoint, then raise
+        [`RunInterrupted`][granular_clock.md.run.RunInterrupted].
     overwrite : bool
         Whether a new run may replace an existing ``out`` (the command line's
         ``--overwrite``; ``True`` for the Python API).
     command : str, optional
         Command line recorded in the file's history (default: this process's).
     operations : sequence of Operation
-        More operations (:mod:`granular_clock.md.operations`: actions, samplers...).
+        More operations ([`granular_clock.md.operations`][granular_clock.md.operations]: actions,
+        samplers...).
 
     Returns
     -------
@@ -856,7 +872,7 @@ def simulate(
 
 
 #: Config fields that may differ between a planned run and its file when
-#: :func:`run_or_read` picks the file up (wall-clock only).
+#: [`run_or_read`][granular_clock.md.run.run_or_read] picks the file up (wall-clock only).
 IGNORED_WHEN_PICKING_UP = ("checkpoint_interval",)
 
 
@@ -864,7 +880,8 @@ def file_state(path: Path, config: SimulationConfig) -> str:
     """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file.
 
     A torn or unreadable file (the first write of a killed run) counts as
-    missing; a file of another configuration is refused (:class:`UserInputError`),
+    missing; a file of another configuration is refused
+    ([`UserInputError`][granular_clock.errors.UserInputError]),
     never overwritten.
     """
     if not path.exists():
@@ -914,14 +931,14 @@ def run_or_read(
 
     A complete file of this configuration is read back, one with only a
     checkpoint is resumed, a missing (or torn) one is started; a file of another
-    configuration is refused.  Runs go through :func:`simulate`, so they have its
-    preflight, lock, history and signal handling.
+    configuration is refused.  Runs go through [`simulate`][granular_clock.md.run.simulate], so they
+    have its preflight, lock, history and signal handling.
 
     Returns
     -------
     (status, run)
-        ``status`` is ``"read"`` (``run`` a :class:`~granular_clock.io.RunData`),
-        ``"resumed"`` or ``"run"`` (``run`` a :class:`RunResult`).
+        ``status`` is ``"read"`` (``run`` a [`RunData`][granular_clock.io.runfile.RunData]),
+        ``"resumed"`` or ``"run"`` (``run`` a [`RunResult`][granular_clock.md.run.RunResult]).
     """
     path = Path(path)
     state = file_state(path, config)

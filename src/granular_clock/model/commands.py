@@ -16,6 +16,10 @@ from typing import Any
 DEFAULT_OUT = "runs/model"
 
 
+#: Formats of the figures the commands write (``--format``).
+FIGURE_FORMATS = ("png", "pdf", "svg")
+
+
 def _jsonable(obj: Any) -> Any:
     import numpy as np
 
@@ -42,13 +46,10 @@ def _emit(args: argparse.Namespace, summary: dict[str, Any], out: Path, name: st
     if args.json:
         print(text)
     else:
-        print(f"wrote {out / name}.json and {out / name}.png")
+        print(f"wrote {out / name}.json and {out / name}.{args.format}")
 
 
 def _prepare(args: argparse.Namespace) -> Path:
-    import matplotlib
-
-    matplotlib.use("Agg")
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     return out
@@ -60,9 +61,10 @@ def _params(args: argparse.Namespace, A: float | None = None):  # noqa: ANN202
     return ModelParams(args.A if A is None else A, args.R, args.lam, args.variant)
 
 
-def _save(fig: Any, path: Path) -> None:
+def _save(fig: Any, path: Path, fmt: str = "png") -> None:
+    """Write ``fig`` to ``path`` with the suffix of ``--format`` (png, pdf or svg)."""
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path.with_suffix(f".{fmt}"), dpi=120)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -82,7 +84,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                                                    if k != "variant"}, D=run.D)
     fig, ax = plt.subplots(figsize=(7, 3.5))
     plot_time_series(run, ax)
-    _save(fig, out / "run.png")
+    _save(fig, out / "run", args.format)
     summary: dict[str, Any] = {"params": params.to_dict(), "D": run.D, "seed": args.seed,
                                "t_end": float(run.t[-1]),
                                "final_state": (run.y[-1] if run.y.ndim == 2 else run.y[:, -1])}
@@ -110,7 +112,7 @@ def cmd_stability(args: argparse.Namespace) -> int:
     ax.set_ylabel("Im eigenvalue")
     ax.legend(fontsize=7)
     ax.set_title(f"A={params.A:g}, R={params.R:g}, lam={params.lam:g}")
-    _save(fig, out / "stability.png")
+    _save(fig, out / "stability", args.format)
     _emit(args, {"params": params.to_dict(), "fixed_points": [f.to_dict() for f in fps]},
           out, "stability")
     return 0
@@ -157,7 +159,7 @@ def cmd_bifurcation(args: argparse.Namespace) -> int:
     else:
         fig, ax = plt.subplots(figsize=(7, 4.5))
         plot_bifurcation_diagram(diagram, ax)
-    _save(fig, out / "bifurcation.png")
+    _save(fig, out / "bifurcation", args.format)
     _emit(args, diagram.to_dict(), out, "bifurcation")
     return 0
 
@@ -170,9 +172,11 @@ def cmd_cycles(args: argparse.Namespace) -> int:
 
     from granular_clock.errors import UserInputError
     from granular_clock.model.continuation import (
+        all_symmetric_bifurcations,
         asymmetric_bifurcations,
         check_range,
         continue_asymmetric,
+        range_containing,
         symmetric_bifurcations,
     )
     from granular_clock.model.equations import SYMMETRIC_STATE, ModelParams
@@ -184,6 +188,12 @@ def cmd_cycles(args: argparse.Namespace) -> int:
     )
     from granular_clock.plots.model import plot_cycle_branch
 
+    if args.A_min is None or args.A_max is None:  # the range model bifurcation takes
+        ModelParams(1.0, args.R, args.lam, args.variant)
+        lo, hi = range_containing(all_symmetric_bifurcations(args.R, args.lam,
+                                                             variant=args.variant))
+        args.A_min = lo if args.A_min is None else args.A_min
+        args.A_max = hi if args.A_max is None else args.A_max
     ModelParams(args.A_min, args.R, args.lam, args.variant)
     check_range("A", args.A_min, args.A_max)
     if args.intervals < 4:
@@ -229,10 +239,10 @@ def cmd_cycles(args: argparse.Namespace) -> int:
         writer.writerows(rows)
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     plot_cycle_branch(branch, axes)
-    _save(fig, out / "cycles.png")
+    _save(fig, out / "cycles", args.format)
     end = lower_end(branch)
     summary = {"params": {"R": args.R, "lam": args.lam, "variant": args.variant},
-               "start": args.start, "branch": branch.to_dict(),
+               "A_range": [args.A_min, args.A_max], "start": args.start, "branch": branch.to_dict(),
                "stable_end": None if end is None else end.to_dict(),
                "nearest_fixed_point": nearest_fixed_point(branch, args.R, args.lam,
                                                           args.variant)}
@@ -280,7 +290,7 @@ def cmd_curves(args: argparse.Namespace) -> int:
     name = f"curves_{args.parameter}"
     fig, ax = plt.subplots(figsize=(7, 5))
     plot_two_parameter(diagram, ax)
-    _save(fig, out / f"{name}.png")
+    _save(fig, out / name, args.format)
     _emit(args, diagram.to_dict(), out, name)
     return 0
 
@@ -301,7 +311,7 @@ def cmd_phase_diagram(args: argparse.Namespace) -> int:
              swing_n=diagram.swing_n, mean_n=diagram.mean_n, hopf_A=diagram.hopf_A)
     fig, ax = plt.subplots(figsize=(6, 4.5))
     plot_phase_diagram(diagram, ax)
-    _save(fig, out / "phase_diagram.png")
+    _save(fig, out / "phase_diagram", args.format)
     summary = diagram.to_dict()
     if not args.full:
         summary.pop("regime")
@@ -338,7 +348,7 @@ def cmd_noise(args: argparse.Namespace) -> int:
     plot_spectrum(omega, power, axes[0], omega_deterministic=omega_det)
     axes[0].set_title(f"power spectrum of n, A={params.A:g}, D={args.D:g}")
     plot_time_series(switch, axes[1])
-    _save(fig, out / "noise.png")
+    _save(fig, out / "noise", args.format)
     m_sw = switch.y[:, 0]
     side = np.sign(m_sw - 0.5)
     summary = {
@@ -361,6 +371,8 @@ def _common(p: argparse.ArgumentParser, *, A: float | None = 1.67) -> None:
                    help="relaxation (corrected sign, default) or printed (paper's sign)")
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+    p.add_argument("--format", choices=FIGURE_FORMATS, default="png",
+                   help="figure format: png (default), or pdf or svg (vector)")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -405,8 +417,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                         "from the Fig. 1a start")
     p.add_argument("--direction", type=float, default=-1.0, choices=(-1.0, 1.0),
                    help="from an integrated cycle: -1 towards lower A (default), +1 higher")
-    p.add_argument("--A-min", type=float, default=1.2)
-    p.add_argument("--A-max", type=float, default=2.2)
+    p.add_argument("--A-min", type=float, default=None,
+                   help="lower A limit (default: as model bifurcation, 0.85 x the lowest "
+                        "bifurcation of the symmetric state)")
+    p.add_argument("--A-max", type=float, default=None,
+                   help="upper A limit (default: 1.15 x the highest one)")
     p.add_argument("--intervals", type=int, default=80,
                    help="collocation mesh intervals of the first cycle (>= 4, default 80)")
     p.add_argument("--period-max", type=float, default=3000.0,

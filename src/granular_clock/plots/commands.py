@@ -82,9 +82,6 @@ def animate_command(args: argparse.Namespace) -> int:
             f"{args.run!r} holds no snapshots; simulate it with --snapshot-interval "
             "(e.g. granular-clock simulate --snapshot-interval 50 ...)"
         )
-    import matplotlib
-
-    matplotlib.use("Agg")
     animate_run(run, out, fps=args.fps, every=args.every, max_frames=args.max_frames,
                 dpi=args.dpi, progress=not args.quiet and sys.stderr.isatty())
     print(out)
@@ -92,9 +89,6 @@ def animate_command(args: argparse.Namespace) -> int:
 
 
 def reproduce_command(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
     from granular_clock.reproduce import reproduce
 
     summary = reproduce(

@@ -16,10 +16,6 @@ def plot_rate_surfaces(table: Any, fit: Any, *, path: str | Path | None = None,
     ``min_escapes`` escapes are left blank.  A third column shows the measured
     rate against the model's, with error bars (a good fit lies on the diagonal).
     Returns the figure (saved to ``path`` if given)."""
-    import matplotlib
-
-    if path is not None:
-        matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
     from matplotlib.colors import LogNorm
 
