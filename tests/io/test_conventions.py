@@ -16,7 +16,7 @@ from granular_clock.config import SimulationConfig, Species
 from granular_clock.io import open_timeseries, read_run
 from granular_clock.io.conventions import UNITS, cf_units, stamp_conventions
 from granular_clock.md.run import simulate
-from granular_clock.units import ureg
+from granular_clock.units import quantify, ureg
 
 ENGINES = ("h5netcdf", "netcdf4")
 
@@ -64,7 +64,7 @@ def test_pint_xarray_quantifies_the_run_file(run_path, engine):
 
     with xr.open_dataset(run_path, group="timeseries", engine=engine) as ds:
         raw = ds.load()
-    quantified = raw.pint.quantify(unit_registry=ureg)
+    quantified = quantify(raw)  # the reduced units of ``reduced_units``
     assert quantified["temperature"].pint.units == ureg.parse_units("m*g*sigma1")
     assert quantified["mean_height"].pint.units == ureg.sigma1
     assert quantified["n_left"].pint.units == ureg.dimensionless
@@ -73,7 +73,7 @@ def test_pint_xarray_quantifies_the_run_file(run_path, engine):
     np.testing.assert_allclose(t.pint.magnitude, raw["t"].values)
     assert raw["t"].attrs["long_name"] == "simulated time of each sample"
     with xr.open_dataset(run_path, group="snapshots", engine=engine) as snaps:
-        speed = snaps.load().pint.quantify(unit_registry=ureg)["vx"]
+        speed = quantify(snaps.load())["vx"]
     assert speed.pint.units == ureg.parse_units("(g*sigma1)**0.5")
     assert speed.pint.to("sigma1/tau").pint.magnitude.shape == (3, 48)
 
@@ -92,7 +92,8 @@ def test_t_is_the_index_and_cf_xarray_finds_the_time_axis(run_path, engine):
     np.testing.assert_array_equal(part["t"].values, [2.0, 3.0, 4.0])
     np.testing.assert_array_equal(part["n_left"].values, run.timeseries["n_left"][2:5])
     np.testing.assert_array_equal(ds["events"].sel(t=7.0).values, run.timeseries["events"][7])
-    assert ds.cf["T"].attrs["standard_name"] == "time"
+    # a number in reduced units: the time axis, not a CF "time" (which needs time units)
+    assert ds.cf["T"].attrs["axis"] == "T" and "standard_name" not in ds.cf["T"].attrs
     with xr.open_dataset(run_path, group="snapshots", engine=engine) as snaps:
         assert snaps.cf.axes == {"T": ["t"]}
         assert "t" in snaps.indexes and snaps["x"].dims == ("t", "disc")
@@ -114,7 +115,8 @@ def test_netcdf_c_keeps_every_root_attribute(run_path):
         assert nc.getncattr("Conventions") == "CF-1.10"
         assert "Lambiotte" in nc.getncattr("references")
         t = nc["timeseries"]["t"]
-        assert t.getncattr("axis") == "T" and t.getncattr("units") == "(sigma1/g)**0.5"
+        assert t.getncattr("axis") == "T" and t.getncattr("units") == "1"
+        assert t.getncattr("reduced_units") == "(sigma1/g)**0.5"
         assert nc["timeseries"].dimensions["t"].isunlimited()
         species = nc["final"]["species"]
         assert list(species.getncattr("flag_values")) == [0, 1]
@@ -167,7 +169,7 @@ def test_round_trip_through_pint_and_netcdf_c(run_path, tmp_path):
 
     with xr.open_dataset(run_path, group="timeseries", engine="h5netcdf") as ds:
         original = ds.load()
-    again = original.pint.quantify(unit_registry=ureg).pint.dequantify()
+    again = quantify(original).pint.dequantify()
     out = tmp_path / "copy.nc"
     again.to_netcdf(out, engine="netcdf4")
     with xr.open_dataset(out, engine="netcdf4") as back:
@@ -175,7 +177,7 @@ def test_round_trip_through_pint_and_netcdf_c(run_path, tmp_path):
     for name in ("n_left", "temperature", "mean_height", "collisions", "events"):
         np.testing.assert_array_equal(back[name].values, original[name].values, err_msg=name)
         assert ureg.parse_units(back[name].attrs["units"]) == ureg.parse_units(
-            original[name].attrs["units"]), name
+            original[name].attrs["reduced_units"]), name
     np.testing.assert_array_equal(back["t"].values, original["t"].values)
     assert back.cf.axes == {"T": ["t"]}
 
@@ -273,8 +275,7 @@ def test_an_observable_of_the_user_carries_its_units(tmp_path):
         kinetic = ds["kinetic"].load()
     assert kinetic.dims == ("t",)
     assert kinetic.attrs["long_name"] == "kinetic energy"
-    assert kinetic.pint.quantify(unit_registry=ureg).pint.units == ureg.parse_units(
-        "m*g*sigma1")
+    assert quantify(kinetic).pint.units == ureg.parse_units("m*g*sigma1")
     np.testing.assert_array_equal(kinetic.values, result.timeseries["kinetic"])
     assert result.to_xarray()["kinetic"].dims == ("t",)
     bad = tmp_path / "bad.h5"

@@ -89,7 +89,7 @@ def test_open_timeseries_gives_t_as_index_for_the_old_layouts(old, name):
     import cf_xarray  # noqa: F401
     import pint_xarray  # noqa: F401
 
-    from granular_clock.units import ureg
+    from granular_clock.units import quantify, ureg
 
     ds = open_timeseries(old[name])
     run = read_run(old[name])
@@ -98,7 +98,7 @@ def test_open_timeseries_gives_t_as_index_for_the_old_layouts(old, name):
     assert ds["n_left"].dims == ("t", "species")
     np.testing.assert_array_equal(ds["t"].values, run.timeseries["t"])
     np.testing.assert_array_equal(ds["n_left"].values, run.timeseries["n_left"])
-    q = ds.pint.quantify(unit_registry=ureg)
+    q = quantify(ds)  # reduced_units, or the units of files stamped before it
     assert q["temperature"].pint.units == ureg.parse_units("m*g*sigma1")
 
 

@@ -23,7 +23,9 @@ def test_plain_xarray_gives_named_dimensions(run_file, run_kwargs, event_kinds):
         np.testing.assert_array_equal(ds["t"].values, series["t"])
         np.testing.assert_array_equal(ds["mean_height"].values, series["mean_height"])
         np.testing.assert_array_equal(ds["events"].values, series["events"])
-        assert ds["t"].attrs["units"] == "(sigma1/g)**0.5"  # pint syntax (CF stamp)
+        # CF stamp: a number ("1") in the reduced unit of ``reduced_units`` (pint syntax)
+        assert ds["t"].attrs["units"] == "1"
+        assert ds["t"].attrs["reduced_units"] == "(sigma1/g)**0.5"
 
 
 def test_open_timeseries_selects_by_label(run_file, run_kwargs):

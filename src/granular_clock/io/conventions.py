@@ -1,9 +1,11 @@
-"""CF conventions for the run files: :func:`stamp_conventions`.
+"""CF conventions for the run files:
+[`stamp_conventions`][granular_clock.io.conventions.stamp_conventions].
 
-Both writers of run files (:func:`granular_clock.io.write_run` and
-:class:`granular_clock.io.appender.RunAppender`) build ``t`` as the dimension of
-``/timeseries`` and ``/snapshots`` and call :func:`stamp_conventions` on the open
-:class:`h5py.File` once its groups are written (the appender before the file
+Both writers of run files ([`granular_clock.io.write_run`][granular_clock.io.runfile.write_run] and
+``granular_clock.io.appender.RunAppender``) build ``t`` as the dimension of
+``/timeseries`` and ``/snapshots`` and call
+[`stamp_conventions`][granular_clock.io.conventions.stamp_conventions] on the open
+``h5py.File`` once its groups are written (the appender before the file
 goes into SWMR mode, so nothing is added while it is appended to).  The function
 only adds or rewrites attributes, plus the two per-disc tables of the snapshots
 (and, on a file of the layout before the conventions, makes ``t`` the
@@ -17,12 +19,15 @@ cf_xarray, pint-xarray, netCDF-C through netCDF4):
   other boolean JSON ``true``/``false`` named in ``json_attrs`` (``read_run``
   reads every form).
 - every dataset of ``/timeseries``, ``/snapshots`` and ``/final``: ``long_name``
-  (from its ``description``) and ``units`` in pint's syntax, which
-  :data:`granular_clock.units.ureg` parses (``sqrt(sigma1/g)`` becomes
+  (from its ``description``), ``units = "1"`` (a number in the reduced units:
+  udunits, cf_xarray's pint registry and any other read it right) and
+  ``reduced_units``, the reduced unit in pint's syntax, which
+  ``granular_clock.units.ureg`` parses (``sqrt(sigma1/g)`` becomes
   ``(sigma1/g)**0.5``, ``m g sigma1`` becomes ``m*g*sigma1``; the table is
-  :data:`UNITS`).
-- the time ``t`` of ``/timeseries`` and ``/snapshots``: ``axis = "T"``,
-  ``standard_name = "time"``, and the dimension of its group (a netCDF
+  ``UNITS``) and [`granular_clock.units.quantify`][granular_clock.units.quantify] reads.
+- the time ``t`` of ``/timeseries`` and ``/snapshots``: ``axis = "T"`` (no
+  ``standard_name = "time"``, which CF gives time units only; stamping a file of
+  an earlier version removes it), and the dimension of its group (a netCDF
   coordinate variable, so xarray makes it an index: ``ds.sel(t=...)``,
   ``ds.cf.sel(T=...)``).  Files of the layout before the conventions had the
   value-less dimensions ``sample`` and ``frame`` instead; with
@@ -37,7 +42,7 @@ cf_xarray, pint-xarray, netCDF-C through netCDF4):
   only ``t`` and the ``[t, disc]`` fields, and the readers read only those as
   rows.
 
-Units: :data:`UNITS`; lengths in ``sigma1``, masses in ``m``, times in
+Reduced units: ``UNITS``; lengths in ``sigma1``, masses in ``m``, times in
 ``(sigma1/g)**0.5``.
 """
 
@@ -52,7 +57,7 @@ import h5py
 import numpy as np
 
 from granular_clock._version import __version__
-from granular_clock.units import UNIT_STRINGS, ureg
+from granular_clock.units import REDUCED_UNITS, UNIT_STRINGS, ureg
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray
@@ -99,7 +104,7 @@ def cf_units(units: str) -> str:
     Raises
     ------
     ValueError
-        If the result does not parse with :data:`granular_clock.units.ureg`.
+        If the result does not parse with ``granular_clock.units.ureg``.
     """
     out = UNITS.get(units.strip(), units.strip())
     try:
@@ -117,30 +122,48 @@ def flag_meanings(names: list[str]) -> str:
 
 def cf_attrs(name: str, attrs: Mapping[str, Any]) -> dict[str, Any]:
     """The CF attributes of variable ``name`` with attributes ``attrs``:
-    ``long_name`` (from ``description``), ``units`` in pint syntax and, for ``t``,
-    ``axis = "T"`` and ``standard_name = "time"``.
+    ``long_name`` (from ``description``), ``units = "1"`` with the reduced unit in
+    ``reduced_units`` (pint syntax, ``granular_clock.units.ureg``) and, for
+    ``t``, ``axis = "T"``.
+
+    Every quantity of a run is a number in the reduced units (lengths in
+    ``sigma1``, times in ``sqrt(sigma1/g)``, ...), a pure number for CF: its
+    ``units`` say ``1``, which udunits (cf_units) and every pint registry read
+    right, where ``sigma1`` is unknown to udunits and ``m*g*sigma1`` is metre x
+    gram x Stefan-Boltzmann to cf_xarray's registry.  ``t`` therefore has no
+    ``standard_name = "time"`` (CF asks time units of it); ``axis = "T"`` makes it
+    the time axis.  The reduced unit is read from ``reduced_units`` (or, in files
+    stamped before it, from ``units``).
 
     Raises
     ------
     ValueError
-        If ``attrs["units"]`` does not parse with :data:`granular_clock.units.ureg`.
+        If the reduced unit does not parse with ``granular_clock.units.ureg``.
     """
     out: dict[str, Any] = {}
     if "description" in attrs and "long_name" not in attrs:
         out["long_name"] = _text(attrs["description"])
-    if "units" in attrs:
-        out["units"] = cf_units(_text(attrs["units"]))
+    source = attrs.get(REDUCED_UNITS, attrs.get("units"))
+    if source is not None:
+        out[REDUCED_UNITS] = cf_units(_text(source))
+        out["units"] = "1"
     if name == "t":
         out["axis"] = "T"
-        out["standard_name"] = "time"
     return out
+
+
+#: Attributes earlier versions stamped that are wrong with ``units = "1"``.
+_OBSOLETE = {"t": ("standard_name",)}
 
 
 def cf_dataset(dataset: xarray.Dataset) -> xarray.Dataset:
     """``dataset`` (a time series in memory) with the CF attributes of
-    :func:`cf_attrs` on every variable, in place; returned for chaining."""
+    [`cf_attrs`][granular_clock.io.conventions.cf_attrs] on every variable, in place; returned for
+    chaining."""
     for name, variable in dataset.variables.items():
         variable.attrs.update(cf_attrs(str(name), variable.attrs))
+        for key in _OBSOLETE.get(str(name), ()):
+            variable.attrs.pop(key, None)
     return dataset
 
 
@@ -160,7 +183,7 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = True) -> None:
     Raises
     ------
     ValueError
-        If a dataset's ``units`` do not parse with :data:`granular_clock.units.ureg`.
+        If a dataset's ``units`` do not parse with ``granular_clock.units.ureg``.
     """
     f = h5file
     f.attrs["Conventions"] = CONVENTIONS
@@ -177,15 +200,19 @@ def stamp_conventions(h5file: h5py.File, *, index_time: bool = True) -> None:
         for key, dataset in group.items():
             if not isinstance(dataset, h5py.Dataset) or _is_pure_dimension(dataset):
                 continue
-            attrs = {k: dataset.attrs[k] for k in ("description", "units")
+            attrs = {k: dataset.attrs[k] for k in ("description", "units", REDUCED_UNITS)
                      if k in dataset.attrs}
             for name, value in cf_attrs(key, attrs).items():
                 dataset.attrs[name] = value
+            for name in _OBSOLETE.get(key, ()):
+                if name in dataset.attrs:
+                    del dataset.attrs[name]
     if "final" in f and "species" in f["final"] and names is not None:
         species = f["final/species"]
         species.attrs["flag_values"] = np.arange(len(names), dtype=species.dtype)
         species.attrs["flag_meanings"] = flag_meanings(names)
         species.attrs.pop("units", None)  # CF: flags carry no units
+        species.attrs.pop(REDUCED_UNITS, None)
         if "snapshots" in f:
             _per_disc_tables(f)
     _changes_dimension(f)
