@@ -1,26 +1,27 @@
 """Checks on an output path made before any work starts, and the run-file lock.
 
-Every command that writes a file calls :func:`check_output` first, so that a
-problem with the output (a missing or read-only folder, a name too long for the
+Every command that writes a file calls [`check_output`][granular_clock.io.preflight.check_output]
+first, so that a problem with the output (a missing or read-only folder, a name too long for the
 file system, a file that would be overwritten) is one clear line and exit
 status 2 before the first collision, never a traceback at the first checkpoint.
 
-:class:`OutputLock` is the lock a writer holds on a run file for its whole life:
-a second process writing the same file is refused (see ``docs/files.md``).
+[`OutputLock`][granular_clock.io.preflight.OutputLock] is the lock a writer holds on a run file for
+its whole life: a second process writing the same file is refused (see ``docs/files.md``).
 """
 
 from __future__ import annotations
 
 import contextlib
 import errno
-import fcntl
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 from granular_clock.errors import UserInputError
 
-#: The longest suffix :func:`granular_clock.io.atomic.temporary_path` adds
+#: The longest suffix
+#: [`granular_clock.io.atomic.temporary_path`][granular_clock.io.atomic.temporary_path] adds
 #: (``.tmp-`` and a process id of up to 7 digits, Linux's largest ``pid_max``
 #: being 4,194,304) and the dot it puts in front; the lock file's ``.lock`` is shorter.
 TEMPORARY_OVERHEAD = len(".") + len(".tmp-") + 7
@@ -132,7 +133,8 @@ def _check_writable(folder: Path, flag: str, text: str) -> None:
 
 
 def check_plot(path: str | Path, *, overwrite: bool = False, flag: str = "--plot") -> Path:
-    """:func:`check_output` for a figure: an image extension matplotlib writes."""
+    """[`check_output`][granular_clock.io.preflight.check_output] for a figure: an image extension
+    matplotlib writes."""
     return check_output(path, flag=flag, overwrite=overwrite, suffixes=PLOT_SUFFIXES)
 
 
@@ -145,11 +147,12 @@ def lock_path(path: str | Path) -> Path:
 class OutputLock:
     """An exclusive lock on a run file, held while a process writes it.
 
-    The lock is an advisory ``flock`` on the sibling ``.<name>.lock`` (the run
-    file itself is replaced at every checkpoint, so it cannot carry the lock).
-    The lock file holds the writer's process id and is removed on release; a
-    writer killed with ``SIGKILL`` leaves it behind, unlocked (the kernel drops
-    the ``flock``), and the next writer takes it over.
+    The lock is the ``filelock`` lock (``flock`` on Unix, ``msvcrt.locking`` on
+    Windows) of the sibling ``.<name>.lock`` (the run file itself is replaced at
+    every checkpoint, so it cannot carry the lock).  The lock file holds the
+    writer's process id and is removed on release; a writer killed with
+    ``SIGKILL`` leaves it behind, unlocked (the system drops the lock), and the
+    next writer takes it over.
 
     Raises
     ------
@@ -161,7 +164,9 @@ class OutputLock:
         self.path = Path(path)
         self.lock = lock_path(self.path)
         self.flag = flag
-        self._fd: int | None = None
+        self._held: Any = None
+        self._inode: int | None = None
+        self._soft = False
 
     def __enter__(self) -> OutputLock:
         self.acquire()
@@ -170,38 +175,55 @@ class OutputLock:
     def __exit__(self, *exc: object) -> None:
         self.release()
 
+    def _acquired(self, fd: int) -> None:
+        """filelock's ``on_acquired``: the lock's file descriptor, just locked."""
+        self._inode = os.fstat(fd).st_ino
+        os.ftruncate(fd, 0)
+        os.lseek(fd, 0, os.SEEK_SET)
+        os.write(fd, f"{os.getpid()}\n".encode())
+
     def acquire(self) -> None:
+        import filelock
+
         while True:
-            fd = os.open(self.lock, os.O_RDWR | os.O_CREAT, 0o644)
+            options: dict[str, Any] = {"blocking": False, "is_singleton": False,
+                                       "thread_local": False, "mode": 0o644}
             try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-                os.close(fd)
+                held = filelock.FileLock(self.lock, on_acquired=self._acquired, **options)
+            except ValueError:  # a soft lock (no flock nor msvcrt): filelock's own marker
+                self._soft = True
+                held = filelock.FileLock(self.lock, **options)
+            try:
+                held.acquire()
+            except filelock.Timeout:
+                try:  # the pid: the file's first word (filelock's soft marker says more)
+                    words = self.lock.read_bytes()[:64].decode(errors="replace").split()
+                except OSError:
+                    words = []
+                holder = words[0] if words else ""
                 raise UserInputError(
                     f"{self.flag} {str(self.path)!r} is being written by another process "
-                    f"(pid {holder}); wait for it to end or choose another file"
+                    f"(pid {holder or '?'}); wait for it to end or choose another file"
                 ) from None
-            except OSError:
-                os.close(fd)
-                raise
+            if self._soft:  # the file is the lock: it exists, it is ours
+                break
             # the holder before us may have removed the file between our open and
             # our lock: then we hold a lock nobody else sees; start again
             try:
-                same = os.stat(self.lock).st_ino == os.fstat(fd).st_ino
+                same = os.stat(self.lock).st_ino == self._inode
             except FileNotFoundError:
                 same = False
             if same:
                 break
-            os.close(fd)
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        self._fd = fd
+            held.release()
+        self._held = held
 
     def release(self) -> None:
-        if self._fd is None:
+        if self._held is None:
             return
-        with contextlib.suppress(OSError):
-            os.unlink(self.lock)
-        os.close(self._fd)
-        self._fd = None
+        if not self._soft:
+            # removed while still locked, so that a waiter which opened it sees it gone
+            with contextlib.suppress(OSError):
+                os.unlink(self.lock)
+        self._held.release()
+        self._held = None
