@@ -15,6 +15,8 @@ nav:
       - Escape rates and the fitted model: rates.md
       - The clock at size ratios 4 and 6: ratio.md
       - Sweeps: sweeps.md
+      - Studies: studies.md
+      - "Figure: the ratio search": figures/ratio_search.md
       - Figures: figures.md
       - Installing and versions: install.md
       - Testing: testing.md
@@ -42,8 +44,15 @@ plugins:
             filters: ["!^_"]
             show_if_no_docstring: false
             merge_init_into_class: true
+# every link and every anchor must resolve and every page be in the navigation:
+# with strict, make docs (and so make test) fails otherwise
 validation:
+  nav:
+    omitted_files: warn
+    not_found: warn
+    absolute_links: warn
   links:
     not_found: warn
+    anchors: warn
     absolute_links: warn
     unrecognized_links: warn

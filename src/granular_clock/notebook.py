@@ -1,9 +1,11 @@
 """HTML views for notebooks: what ``_repr_html_`` of a configuration and a run shows.
 
-:func:`config_html` renders a :class:`~granular_clock.config.SimulationConfig`
+[`config_html`][granular_clock.notebook.config_html] renders a
+[`SimulationConfig`][granular_clock.config.SimulationConfig]
 (its scalar fields, the species and the partition segments as tables);
-:func:`run_html` a run (a :class:`~granular_clock.io.RunData` read from a file
-or a :class:`~granular_clock.md.run.RunResult`): file, completeness, samples,
+[`run_html`][granular_clock.notebook.run_html] a run (a
+[`RunData`][granular_clock.io.runfile.RunData] read from a file
+or a [`RunResult`][granular_clock.md.run.RunResult]): file, completeness, samples,
 simulated time, collisions, snapshots, then its configuration.  Every value is
 HTML-escaped.
 """
@@ -41,7 +43,7 @@ def _grid(records: list[dict[str, Any]], caption: str) -> str:
 
 
 def config_html(config: Any) -> str:
-    """HTML of a :class:`~granular_clock.config.SimulationConfig`.
+    """HTML of a [`SimulationConfig`][granular_clock.config.SimulationConfig].
 
     Parameters
     ----------
@@ -65,7 +67,7 @@ def config_html(config: Any) -> str:
 
 
 def run_html(run: Any) -> str:
-    """HTML of a run: a :class:`~granular_clock.io.RunData` or a ``RunResult``.
+    """HTML of a run: a [`RunData`][granular_clock.io.runfile.RunData] or a ``RunResult``.
 
     Parameters
     ----------
@@ -75,8 +77,8 @@ def run_html(run: Any) -> str:
     -------
     str
         A ``<div>`` with the file, completeness, number of samples, simulated
-        time, collisions and snapshots, then :func:`config_html` of its
-        configuration.
+        time, collisions and snapshots, then [`config_html`][granular_clock.notebook.config_html] of
+        its configuration.
     """
     ts = run.timeseries
     t = ts["t"]

@@ -1,4 +1,5 @@
-"""Progress of a run, in a notebook or a terminal: :class:`ProgressBar`.
+"""Progress of a run, in a notebook or a terminal:
+[`ProgressBar`][granular_clock.progress.ProgressBar].
 
 ``tqdm.auto`` picks the notebook widget in Jupyter (when ``ipywidgets`` is
 installed) and the text bar elsewhere, so the same code shows a bar in both::
@@ -18,8 +19,8 @@ from typing import Any
 class ProgressBar:
     """A ``tqdm.auto`` bar over simulated time (or collisions), with collisions/s.
 
-    Pass it as ``progress=`` to :func:`granular_clock.simulate`; it is called as
-    ``bar(t, collisions)`` after each call into the compiled loop.
+    Pass it as ``progress=`` to [`granular_clock.simulate`][granular_clock.md.run.simulate]; it is
+    called as ``bar(t, collisions)`` after each call into the compiled loop.
 
     Parameters
     ----------

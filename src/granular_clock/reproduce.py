@@ -1,7 +1,7 @@
 """Reproduce every figure of the paper in one call: runs, sweep, model, PNGs, data.
 
-:func:`reproduce` runs what each figure needs and writes the figures and their
-data into one folder::
+[`reproduce`][granular_clock.reproduce.reproduce] runs what each figure needs and writes the figures
+and their data into one folder::
 
     reproduce("paper-quick", preset="quick")   # about 6-7 min on 2 cores
     reproduce("paper-full", preset="full")     # the paper's scale: hours
@@ -10,7 +10,7 @@ data into one folder::
 figure                 needs
 =====================  =========================================================
 Fig. 1                 one run at ``clock_gamma`` (0.58) with snapshots
-Fig. 2a left           a sweep in ``gamma`` (:func:`~granular_clock.analysis.sweep.run_sweep`)
+Fig. 2a left           a sweep in ``gamma`` ([`run_sweep`][granular_clock.analysis.sweep.run_sweep])
 Fig. 2a right          one long run at ``spectrum_gamma`` (0.48)
 Fig. 2b                the Fig. 1 run and the model at ``lam=0.1, R=3, A=1.67``
 Fig. 3                 the model's bifurcation and phase diagrams
@@ -58,7 +58,8 @@ from granular_clock.analysis.ratio_search import Box as RatioBox
 from granular_clock.config import SimulationConfig, Species
 from granular_clock.errors import UserInputError
 
-#: Names of the figure files :func:`reproduce` writes (without the animation).
+#: Names of the figure files [`reproduce`][granular_clock.reproduce.reproduce] writes (without the
+#: animation).
 FIGURE_FILES = (
     "fig1_snapshots.png",
     "fig2a_bifurcation.png",
@@ -76,7 +77,7 @@ SWEEP_CSV = "sweep.csv"
 
 @dataclass(frozen=True)
 class ReproducePlan:
-    """What :func:`reproduce` runs.  Times in ``sqrt(sigma1/g)``.
+    """What [`reproduce`][granular_clock.reproduce.reproduce] runs.  Times in ``sqrt(sigma1/g)``.
 
     Parameters
     ----------
@@ -108,16 +109,19 @@ class ReproducePlan:
     model_t_end : float
         Length of the model's trajectory in Fig. 2b (model time units).
     fig3 : dict
-        Keyword arguments of :func:`granular_clock.plots.paper.model_fig3`:
-        ``bifurcation`` (for :func:`~granular_clock.model.bifurcation.bifurcation_diagram`)
-        and ``phase`` (for :func:`~granular_clock.model.phase_diagram.phase_diagram`)
+        Keyword arguments of
+        [`granular_clock.plots.paper.model_fig3`][granular_clock.plots.paper.model_fig3]:
+        ``bifurcation`` (for
+        [`bifurcation_diagram`][granular_clock.model.bifurcation.bifurcation_diagram])
+        and ``phase`` (for [`phase_diagram`][granular_clock.model.phase_diagram.phase_diagram])
         dicts; empty means the model's defaults (41 values of ``A``, a 100 x 100
         ``(R, A)`` grid: about a minute).
     curves : dict or None
         The two-parameter curves of the model over its raster phase diagram
-        (``fig3_curves.png``, :func:`model_curves`): keyword arguments of
-        :func:`model_curves` (``{}`` its defaults: 23 values of ``R``, a 60 x 60
-        raster, several minutes); ``None`` skips the figure (the quick plan: the
+        (``fig3_curves.png``, [`model_curves`][granular_clock.reproduce.model_curves]): keyword
+        arguments of [`model_curves`][granular_clock.reproduce.model_curves] (``{}`` its defaults:
+        23 values of
+        ``R``, a 60 x 60 raster, several minutes); ``None`` skips the figure (the quick plan: the
         fold of cycles is continued value by value and is slow).
     one_component_gammas : tuple of float
         ``gamma`` values of the one-component demon (paper, section 2: 300 equal
@@ -127,13 +131,15 @@ class ReproducePlan:
         Simulated time of each one-component run.
     ratio_boxes : tuple of Box
         Boxes of the size-ratio search (``ratio_search.png``:
-        :mod:`granular_clock.analysis.ratio_search`); ``()`` skips it.
+        [`granular_clock.analysis.ratio_search`][granular_clock.analysis.ratio_search]); ``()``
+        skips it.
     ratio_gammas, ratio_seeds, ratio_duration
         Its ``gamma`` values, seeds a point and run length.
     rates_bootstrap : int
         Bootstrap resamples of each sweep run's escape-rate fit in
         ``model_from_rates.png`` (the model fitted to each run's crossings beside
-        the run: :mod:`granular_clock.analysis.bridge`); -1 skips that figure.
+        the run: [`granular_clock.analysis.bridge`][granular_clock.analysis.bridge]); -1 skips that
+        figure.
     animation : bool
         Also write ``clock.gif`` of the Fig. 1 run.
     animation_frames : int
@@ -300,8 +306,9 @@ def _same_run(a: SimulationConfig, b: SimulationConfig) -> bool:
 
 def run_state(path: Path, config: SimulationConfig) -> str:
     """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file
-    (:func:`granular_clock.md.run.file_state`): a file of another configuration is
-    refused (:class:`UserInputError`), never overwritten."""
+    ([`granular_clock.md.run.file_state`][granular_clock.md.run.file_state]): a file of another
+    configuration is refused ([`UserInputError`][granular_clock.errors.UserInputError]), never
+    overwritten."""
     from granular_clock.md.run import file_state
 
     return file_state(path, config)
@@ -313,9 +320,10 @@ def run_single(task: Mapping[str, Any], progress: Any = None) -> dict[str, Any]:
     Parameters
     ----------
     task : mapping
-        ``config`` (dict of a :class:`SimulationConfig`), ``path``, ``label``.
+        ``config`` (dict of a [`SimulationConfig`][granular_clock.config.SimulationConfig]),
+        ``path``, ``label``.
     progress : dict-like, optional
-        Shared mapping (a :class:`multiprocessing.Manager` dict across processes)
+        Shared mapping (a ``multiprocessing.Manager`` dict across processes)
         in which ``progress[label]`` is kept at the run's simulated time, updated
         every couple of wall seconds.
 
@@ -463,13 +471,14 @@ def reproduce(
     out_dir : path
         Output folder (created); see the module docstring for its layout.
     preset : {"quick", "full", "tiny"} or ReproducePlan
-        The plan (:data:`PRESETS`).
+        The plan ([`PRESETS`][granular_clock.reproduce.PRESETS]).
     progress : bool
         A progress bar over the simulations (on a terminal).
     log_stream : file or None
         Where one line per step goes (default stderr); ``None`` is silent.
     **changes
-        Fields of :class:`ReproducePlan` to change (``workers=1``...).
+        Fields of [`ReproducePlan`][granular_clock.reproduce.ReproducePlan] to change
+        (``workers=1``...).
 
     Returns
     -------
@@ -729,7 +738,7 @@ def model_curves(
     Returns
     -------
     (figure, dict)
-        The figure and :meth:`TwoParameterDiagram.to_dict` without the raster
+        The figure and ``TwoParameterDiagram.to_dict`` without the raster
         (its size), plus the options.
     """
     import matplotlib.pyplot as plt

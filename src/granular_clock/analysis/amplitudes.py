@@ -1,7 +1,7 @@
 """Asymmetry and oscillation amplitudes of the fractions ``n_left`` (paper, Fig. 2a).
 
 All functions take the stationary part (see
-:func:`~granular_clock.analysis.stationary.stationary_part`) and return one value
+[`stationary_part`][granular_clock.analysis.stationary.stationary_part]) and return one value
 per species.
 """
 
@@ -54,7 +54,7 @@ def oscillation_amplitude(
 ) -> NDArray[np.float64]:
     """Half the mean peak-to-peak swing per cycle of the smoothed signal.
 
-    See :mod:`granular_clock.analysis.cycles` for the smoothing (moving average
+    See ``granular_clock.analysis.cycles`` for the smoothing (moving average
     over 1/8 of the period) and the cycle detection.  For a sinusoid of amplitude
     ``a`` this gives ``0.974 a`` plus a small positive bias from the residual noise.
 

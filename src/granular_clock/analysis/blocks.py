@@ -5,9 +5,11 @@ one), so the spread of the cycles over ``sqrt(count)`` would understate the erro
 of their mean.  Here the cycles (or the stationary record) are cut into
 consecutive, non-overlapping blocks, a block's value is computed on its own, and
 the standard error of the whole-run value is ``std(block values) / sqrt(B)``:
-honest when a block is longer than the correlation (:data:`CYCLES_A_BLOCK`
-cycles; time blocks of at least :data:`PERIODS_A_BLOCK` periods), and not given
-(``None``) with fewer than :data:`MIN_BLOCKS` blocks.
+honest when a block is longer than the correlation
+([`CYCLES_A_BLOCK`][granular_clock.analysis.blocks.CYCLES_A_BLOCK]
+cycles; time blocks of at least [`PERIODS_A_BLOCK`][granular_clock.analysis.blocks.PERIODS_A_BLOCK]
+periods), and not given (``None``) with fewer than
+[`MIN_BLOCKS`][granular_clock.analysis.blocks.MIN_BLOCKS] blocks.
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ def block_error(values: ArrayLike, per_block: int = CYCLES_A_BLOCK) -> float | N
 
 def time_blocks(t: ArrayLike, period: float) -> list[NDArray[np.intp]]:
     """Index ranges of consecutive blocks of the record ``t``, each at least
-    :data:`PERIODS_A_BLOCK` periods long, at most :data:`MAX_BLOCKS` of them."""
+    [`PERIODS_A_BLOCK`][granular_clock.analysis.blocks.PERIODS_A_BLOCK] periods long, at most
+    [`MAX_BLOCKS`][granular_clock.analysis.blocks.MAX_BLOCKS] of them."""
     t = np.asarray(t, dtype=np.float64)
     if not (math.isfinite(period) and period > 0) or t.size < 2:
         return []
@@ -55,7 +58,7 @@ def time_blocks(t: ArrayLike, period: float) -> list[NDArray[np.intp]]:
 def cycle_blocks(t: ArrayLike, crossing_times: ArrayLike,
                  per_block: int = CYCLES_A_BLOCK) -> list[NDArray[np.intp]]:
     """Index ranges of blocks of ``per_block`` whole cycles (between the up-crossing
-    times of :mod:`granular_clock.analysis.cycles`): a statistic of a periodic
+    times of ``granular_clock.analysis.cycles``): a statistic of a periodic
     signal over a block then covers whole cycles (blocks cut anywhere share the
     cut cycle, which makes neighbouring blocks anticorrelated and their spread an
     overestimate)."""
@@ -72,8 +75,9 @@ def time_block_error(t: ArrayLike, period: float,
                      crossing_times: ArrayLike | None = None) -> float | None:
     """Standard error of a whole-record statistic from its values on blocks of the
     record (``statistic(indices)`` computes it on a block): blocks of whole cycles
-    (:func:`cycle_blocks`) when ``crossing_times`` are given and enough, else the
-    time blocks of :func:`time_blocks`."""
+    ([`cycle_blocks`][granular_clock.analysis.blocks.cycle_blocks]) when ``crossing_times`` are
+    given and enough, else the time blocks of
+    [`time_blocks`][granular_clock.analysis.blocks.time_blocks]."""
     blocks = [] if crossing_times is None else cycle_blocks(t, crossing_times)
     if not blocks:
         blocks = time_blocks(t, period)

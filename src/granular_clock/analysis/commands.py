@@ -48,7 +48,8 @@ def _label_table(table: dict[str, list[str]], columns: list[str]) -> str:
 
 
 def format_summary(result: dict[str, Any]) -> str:
-    """Human-readable text of an :func:`analyze_signal` result."""
+    """Human-readable text of an [`analyze_signal`][granular_clock.analysis.summary.analyze_signal]
+    result."""
     names = result["species_names"]
     st = result["stationary"]
     how = "automatic" if st["automatic"] else "given"

@@ -129,7 +129,7 @@ def find_cycles(
         One species' signal (its stationary part).
     period : float or None
         Typical period, sets the smoothing window; ``None`` takes the peak of
-        :class:`~granular_clock.analysis.spectrum.Spectrum`.
+        [`Spectrum`][granular_clock.analysis.spectrum.Spectrum].
     window : int or None
         Moving-average width in samples, overrides ``period``.
     hysteresis : float

@@ -1,5 +1,5 @@
 """``granular-clock fluxes RUN.h5 [RUN.h5 ...]``: escape rates and the model fitted
-to them (:mod:`granular_clock.analysis.fluxes`)."""
+to them ([`granular_clock.analysis.fluxes`][granular_clock.analysis.fluxes])."""
 
 from __future__ import annotations
 
@@ -69,8 +69,8 @@ def measure(paths: list[str], *, t_min: float | None = None, bins: int = 8,
             sigma_bins: int = 1, blocks: int = 10, bootstrap: int = 100,
             segregation: bool = True, seed: int = 0) -> dict[str, Any]:
     """What ``granular-clock fluxes`` prints, as a dict (``table``: the
-    :class:`~granular_clock.analysis.fluxes.RateTable`, ``fit``: the
-    :class:`~granular_clock.analysis.fluxes.ModelFit`, ``data``)."""
+    [`RateTable`][granular_clock.analysis.fluxes.RateTable], ``fit``: the
+    [`ModelFit`][granular_clock.analysis.fluxes.ModelFit], ``data``)."""
     from granular_clock.analysis.fluxes import load_run
 
     return measure_runs([(str(path), *load_run(path)) for path in paths], t_min=t_min,
@@ -81,8 +81,8 @@ def measure(paths: list[str], *, t_min: float | None = None, bins: int = 8,
 def measure_runs(loaded: list[tuple[str, Any, Any]], *, t_min: float | None = None,
                  bins: int = 8, sigma_bins: int = 1, blocks: int = 10, bootstrap: int = 100,
                  segregation: bool = True, seed: int = 0) -> dict[str, Any]:
-    """:func:`measure` of runs already read: ``(path, RunData, crossings)`` each
-    (:func:`~granular_clock.analysis.fluxes.load_run`)."""
+    """[`measure`][granular_clock.analysis.flux_cli.measure] of runs already read:
+    ``(path, RunData, crossings)`` each ([`load_run`][granular_clock.analysis.fluxes.load_run])."""
     from granular_clock.analysis.fluxes import escape_rates, fit_model, join, run_escape_data
     from granular_clock.errors import UserInputError
 

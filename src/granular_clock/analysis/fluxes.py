@@ -9,7 +9,7 @@ and all big discs that are in the compartment, ``s`` its segregation variable
 
 *State of a compartment.*  Its counts of each species are exact and piecewise
 constant: the crossing record replayed from the first sample
-(:mod:`granular_clock.md.crossings`).
+([`granular_clock.md.crossings`][granular_clock.md.crossings]).
 
 *Vertical segregation index* of a compartment (``sigma``), from its species' mean
 centre heights ``h_small``, ``h_big`` (the sampled ``compartment_height``)::
@@ -128,7 +128,8 @@ def timeline(t: NDArray[np.float64], occupancy: NDArray[np.float64],
              height: NDArray[np.float64] | None, crossings: dict[str, NDArray[Any]],
              totals: NDArray[np.int64], *, t_min: float = 0.0, blocks: int = 10,
              run: int = 0, species_names: list[str] | None = None) -> EscapeData:
-    """:class:`EscapeData` of one run from its samples and crossing record.
+    """[`EscapeData`][granular_clock.analysis.fluxes.EscapeData] of one run from its samples and
+    crossing record.
 
     Parameters
     ----------
@@ -244,7 +245,7 @@ def join(datas: list[EscapeData]) -> EscapeData:
 
 def load_run(path: Any) -> tuple[Any, dict[str, NDArray[Any]]]:
     """A run file read once for the escape rates: its
-    :class:`~granular_clock.io.runfile.RunData` (no snapshots) and crossing record;
+    [`RunData`][granular_clock.io.runfile.RunData] (no snapshots) and crossing record;
     a file without a record is refused with one line."""
     from pathlib import Path
 
@@ -263,8 +264,9 @@ def load_run(path: Any) -> tuple[Any, dict[str, NDArray[Any]]]:
 def run_escape_data(run: Any, *, t_min: float = 0.0, blocks: int = 10,
                     index: int = 0,
                     crossings: dict[str, NDArray[Any]] | None = None) -> EscapeData:
-    """:class:`EscapeData` of a run (a :class:`~granular_clock.md.run.RunResult`,
-    :class:`~granular_clock.io.runfile.RunData` with its ``crossings`` given, or a
+    """[`EscapeData`][granular_clock.analysis.fluxes.EscapeData] of a run (a
+    [`RunResult`][granular_clock.md.run.RunResult],
+    [`RunData`][granular_clock.io.runfile.RunData] with its ``crossings`` given, or a
     run file's path)."""
     from pathlib import Path
 
@@ -589,7 +591,8 @@ class ModelFit:
     ``A``, ``R``: the escape rate's parameters; ``k0``: its time unit (per
     simulation time unit: model time = ``k0`` t); ``beta``: ``s = beta sigma``;
     ``lam_sim``: the segregation relaxation per simulation time unit, ``lam`` the
-    model's (``lam_sim / k0``); ``relaxation``: :func:`fit_relaxation`'s
+    model's (``lam_sim / k0``); ``relaxation``:
+    [`fit_relaxation`][granular_clock.analysis.fluxes.fit_relaxation]'s
     regression ``sigma = offset + slope s`` (the model: 0 and ``1 / beta``) and
     its ``r2``.  ``errors``: bootstrap standard errors of each
     (``nan`` without a bootstrap); ``escapes``, ``duration``: what the fit saw.
@@ -624,7 +627,7 @@ class ModelFit:
                                for k, v in self.relaxation.items()}}
 
     def params(self) -> Any:
-        """The fitted :class:`~granular_clock.model.equations.ModelParams`."""
+        """The fitted [`ModelParams`][granular_clock.model.equations.ModelParams]."""
         from granular_clock.model.equations import ModelParams
 
         lam = self.lam if math.isfinite(self.lam) and self.lam > 0 else 0.1

@@ -4,7 +4,7 @@ The criteria (full text and justification in ``docs/analysis.md``) are applied t
 the stationary part, in this order; the first that holds wins.
 
 1. **periodic** -- every species oscillates: the autocorrelation of its smoothed
-   signal (the moving average of :mod:`~granular_clock.analysis.cycles`) dips to
+   signal (the moving average of ``cycles``) dips to
    ``rho <= acf_dip`` (-0.4) somewhere in lags ``[P/4, 3P/4]``, ``P`` the
    spectral peak period; it makes at least ``min_cycles`` (6) cycles whose
    durations have a coefficient of variation ``<= max_period_cv`` (0.5); and its
@@ -59,8 +59,9 @@ from granular_clock.errors import UserInputError
 #: The four regimes, in the paper's order of falling energy input.
 REGIMES = ("homogeneous", "periodic", "intermittent", "asymmetric")
 
-#: The verdict of :func:`granular_clock.analysis.summary.analyze_signal` on a
-#: record too short for any of the four (its ``reason`` says why).
+#: The verdict of
+#: [`analyze_signal`][granular_clock.analysis.summary.analyze_signal]
+#: on a record too short for any of the four (its ``reason`` says why).
 TOO_SHORT = "too short to classify"
 
 #: Side smoothing: moving average over this fraction of the stationary record.
@@ -69,7 +70,8 @@ SIDE_SMOOTHING_FRACTION = 1.0 / 200.0
 
 @dataclass(frozen=True)
 class RegimeThresholds:
-    """Thresholds of :func:`classify` (defaults justified in the module docstring).
+    """Thresholds of [`classify`][granular_clock.analysis.regimes.classify] (defaults justified in
+    the module docstring).
 
     Parameters
     ----------
@@ -129,7 +131,8 @@ class SpeciesCriteria:
 
 @dataclass(frozen=True)
 class RegimeCriteria:
-    """Outcome of :func:`regime_criteria`: the regime and the evidence for it."""
+    """Outcome of [`regime_criteria`][granular_clock.analysis.regimes.regime_criteria]: the regime
+    and the evidence for it."""
 
     regime: str
     species: tuple[SpeciesCriteria, ...]
@@ -230,7 +233,7 @@ def regime_criteria(
         Fractions of each species in box L.
     t_min : float or None
         Start of the stationary part; ``None``: automatic
-        (:func:`~granular_clock.analysis.stationary.transient_end`).
+        ([`transient_end`][granular_clock.analysis.stationary.transient_end]).
     thresholds : RegimeThresholds or None
         ``None``: the defaults.
     stationary : bool
@@ -288,6 +291,7 @@ def classify(
     Returns
     -------
     str
-        One of :data:`REGIMES`; :func:`regime_criteria` also returns the evidence.
+        One of ``REGIMES``; [`regime_criteria`][granular_clock.analysis.regimes.regime_criteria]
+        also returns the evidence.
     """
     return regime_criteria(t, n_left, t_min=t_min, thresholds=thresholds).regime

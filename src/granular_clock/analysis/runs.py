@@ -1,4 +1,5 @@
-"""Analysis of a whole run: :func:`analyze` (what ``granular-clock analyze`` prints)."""
+"""Analysis of a whole run: [`analyze`][granular_clock.analysis.runs.analyze] (what
+``granular-clock analyze`` prints)."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ def analyze(run: Any, *, t_min: float | None = None) -> dict[str, Any]:
     Parameters
     ----------
     run : str, Path, RunData or RunResult
-        A run file, a run read with :func:`granular_clock.io.read_run`, or the
-        result of :func:`granular_clock.md.run.simulate`.
+        A run file, a run read with
+        [`granular_clock.io.read_run`][granular_clock.io.runfile.read_run], or the
+        result of [`granular_clock.md.run.simulate`][granular_clock.md.run.simulate].
     t_min : float, optional
         Discard samples before this simulated time (in ``sqrt(sigma1/g)``) as
         transient; by default the transient is detected (``docs/analysis.md``).
@@ -23,8 +25,8 @@ def analyze(run: Any, *, t_min: float | None = None) -> dict[str, Any]:
     Returns
     -------
     dict
-        :func:`granular_clock.analysis.analyze_signal`'s summary of the run's
-        ``n_left`` [samples, species] series, plus ``run`` (``path``,
+        [`granular_clock.analysis.analyze_signal`][granular_clock.analysis.summary.analyze_signal]'s
+        summary of the run's ``n_left`` [samples, species] series, plus ``run`` (``path``,
         ``complete``, ``gamma``), ``box`` (compartments, boundaries, floor) and,
         for more than two compartments, ``clusters``.  JSON-able; the same dict
         ``granular-clock analyze --json`` prints.

@@ -1,8 +1,8 @@
 """Validation of signals: a uniformly sampled time series ``t`` [n], ``n_left`` [n, S].
 
-Every public function of :mod:`granular_clock.analysis` goes through
-:func:`as_signal`, so bad input fails early with one clear
-:class:`~granular_clock.errors.UserInputError` naming what was wrong.
+Every public function of [`granular_clock.analysis`][granular_clock.analysis] goes through
+[`as_signal`][granular_clock.analysis.signals.as_signal], so bad input fails early with one clear
+[`UserInputError`][granular_clock.errors.UserInputError] naming what was wrong.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def as_signal(
     ----------
     t : array_like, shape (n,)
         Sample times, strictly increasing with constant spacing (relative
-        tolerance :data:`UNIFORM_TOLERANCE`), in units of ``sqrt(sigma1/g)``.
+        tolerance ``UNIFORM_TOLERANCE``), in units of ``sqrt(sigma1/g)``.
     values : array_like, shape (n,) or (n, S)
         One column per species (a 1-D array is one species).
 
@@ -43,7 +43,7 @@ def as_signal(
     Raises
     ------
     UserInputError
-        Wrong shapes, fewer than :data:`MIN_SAMPLES` samples, non-finite values or
+        Wrong shapes, fewer than ``MIN_SAMPLES`` samples, non-finite values or
         a non-uniform time grid.
     """
     t = np.asarray(t, dtype=np.float64)

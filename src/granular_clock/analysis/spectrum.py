@@ -1,13 +1,13 @@
 """Power spectrum as the Fourier transform of the autocorrelation (paper, Fig. 2a).
 
-:class:`Spectrum` follows the freud pattern: configure in ``__init__``,
-``compute(t, signal)`` returns ``self``, results are read-only properties that
+[`Spectrum`][granular_clock.analysis.spectrum.Spectrum] follows the freud pattern: configure in
+``__init__``, ``compute(t, signal)`` returns ``self``, results are read-only properties that
 refuse to be read before ``compute``, ``plot(ax=None)`` draws the result.
 
 Estimator (Blackman--Tukey)
 ---------------------------
 With ``x`` the signal minus its mean, sampled every ``dt``, and ``C(k)`` its biased
-autocovariance (:func:`~granular_clock.analysis.correlation.autocovariance`),
+autocovariance ([`autocovariance`][granular_clock.analysis.correlation.autocovariance]),
 
     S(f) = dt * sum_{|k| <= M} w(k) C(k) exp(-2 pi i f k dt),
     w(k) = (1 + cos(pi k / M)) / 2              (Hann lag window),
@@ -38,8 +38,10 @@ The lag-windowed estimate is distributed as ``S(f) chi^2_nu / nu`` with
 ``nu = 2 n / sum_k w(k)^2`` equivalent degrees of freedom (``8 n / (3 M)`` for the
 Hann window: 8 at the default ``M = n / 3``), so the pointwise ``level`` band of
 the true spectrum is ``[nu P / chi^2_nu(1 - a/2), nu P / chi^2_nu(a/2)]``, ``a =
-1 - level`` (:meth:`Spectrum.confidence_band`).  A local maximum is a peak only if
-it stands above its valley, the higher of the two minima that separate it from
+1 - level``
+([`Spectrum.confidence_band`][granular_clock.analysis.spectrum.Spectrum.confidence_band]).  A local
+maximum is a peak only if it stands above its valley, the higher of the two minima that separate it
+from
 higher ground on either side (its topographic prominence, scipy.signal's
 ``peak_prominences``): the ratio of two estimates more than a bandwidth apart is
 ``F(nu, nu)``-distributed when the spectrum is flat between them, and a candidate
@@ -320,7 +322,8 @@ class Spectrum:
 
     @property
     def power(self) -> NDArray[np.float64]:
-        """One-sided power spectral density on :attr:`frequency`, shape (K,)."""
+        """One-sided power spectral density on
+        [`frequency`][granular_clock.analysis.spectrum.Spectrum.frequency], shape (K,)."""
         return self._get("power")
 
     @property
@@ -368,7 +371,8 @@ class Spectrum:
     def confidence_band(self, level: float = 0.95) -> tuple[NDArray[np.float64],
                                                             NDArray[np.float64]]:
         """Pointwise ``level`` confidence band ``(lower, upper)`` of the true spectrum
-        on :attr:`frequency` (chi-square with :attr:`dof` degrees of freedom)."""
+        on [`frequency`][granular_clock.analysis.spectrum.Spectrum.frequency] (chi-square with
+        [`dof`][granular_clock.analysis.spectrum.Spectrum.dof] degrees of freedom)."""
         from scipy.stats import chi2
 
         if not 0 < level < 1:

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from granular_clock.analysis.signals import MIN_SAMPLES, as_signal
 from granular_clock.errors import UserInputError
 
-#: Defaults of :func:`transient_end`.
+#: Defaults of [`transient_end`][granular_clock.analysis.stationary.transient_end].
 MIN_FRACTION = 0.1
 MAX_FRACTION = 0.5
 BAND_PERCENTILES = (1.0, 99.0)
@@ -83,7 +83,8 @@ def stationary_part(
     t : array_like, shape (n,)
     n_left : array_like, shape (n,) or (n, S)
     t_min : float or None
-        Start of the stationary part; ``None`` uses :func:`transient_end`.
+        Start of the stationary part; ``None`` uses
+        [`transient_end`][granular_clock.analysis.stationary.transient_end].
 
     Returns
     -------
@@ -95,7 +96,7 @@ def stationary_part(
     Raises
     ------
     UserInputError
-        If fewer than :data:`~granular_clock.analysis.signals.MIN_SAMPLES`
+        If fewer than ``MIN_SAMPLES``
         samples remain after ``t_min``.
     """
     t_arr, x, _ = as_signal(t, n_left)

@@ -1,7 +1,7 @@
 """Sub-commands ``granular-clock info`` and ``granular-clock export``.
 
-Both call the public functions of :mod:`granular_clock.io`; bad files raise
-:class:`~granular_clock.errors.FileFormatError`, which the command line prints as
+Both call the public functions of ``granular_clock.io``; bad files raise
+[`FileFormatError`][granular_clock.errors.FileFormatError], which the command line prints as
 one line with exit status 2.
 """
 

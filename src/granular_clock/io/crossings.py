@@ -1,5 +1,5 @@
 """Reading the crossing record of a run file (``/crossings``, see
-:mod:`granular_clock.md.crossings`)."""
+[`granular_clock.md.crossings`][granular_clock.md.crossings])."""
 
 from __future__ import annotations
 
@@ -34,7 +34,7 @@ def read_crossings(path: str | Path, *, pending: bool = True) -> dict[str, np.nd
     dict or None
         ``t`` (float64), ``disc``, ``species``, ``from``, ``to`` (int64), ``[k]``
         each; ``None`` for a file without a crossing record (one written before the
-        record existed, or by :func:`~granular_clock.io.write_run`).
+        record existed, or by [`write_run`][granular_clock.io.runfile.write_run]).
     """
     from granular_clock.config import SimulationConfig
     from granular_clock.io.appender import read_commit_and_slot, read_live

@@ -1,5 +1,6 @@
-"""The frames and walls the exports (:mod:`~granular_clock.io.xyz`,
-:mod:`~granular_clock.io.gsdfile`) write, taken from a :class:`RunData`."""
+"""The frames and walls the exports ([`xyz`][granular_clock.io.xyz],
+[`gsdfile`][granular_clock.io.gsdfile]) write, taken from a
+[`RunData`][granular_clock.io.runfile.RunData]."""
 
 from __future__ import annotations
 
@@ -11,12 +12,13 @@ from granular_clock.io.runfile import RunData
 
 
 def xyz_frames(run: RunData, *, every: int = 1) -> list[tuple[float, np.ndarray, np.ndarray]]:
-    """The frames :func:`write_xyz` writes: ``(t, positions [N, 2], velocities [N, 2])``.
+    """The frames [`write_xyz`][granular_clock.io.xyz.write_xyz] writes:
+    ``(t, positions [N, 2], velocities [N, 2])``.
 
     Parameters
     ----------
     run : RunData
-        A run read with :func:`granular_clock.io.read_run`.
+        A run read with [`granular_clock.io.read_run`][granular_clock.io.runfile.read_run].
     every : int
         Keep one snapshot in ``every`` (the first is always kept), >= 1.
     """

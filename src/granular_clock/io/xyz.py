@@ -60,7 +60,7 @@ def write_xyz(run: RunData, path: str | Path, *, every: int = 1) -> int:
     Parameters
     ----------
     run : RunData
-        A run read with :func:`granular_clock.io.read_run`.
+        A run read with [`granular_clock.io.read_run`][granular_clock.io.runfile.read_run].
     path : str or Path
         Output file (replaced atomically if it exists).
     every : int

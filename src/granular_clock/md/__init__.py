@@ -1,2 +1,2 @@
 """The event-driven engine: geometry, event prediction, queue, the numba loop and
-the Python :class:`Simulation` front."""
+the Python [`Simulation`][granular_clock.md.simulation.Simulation] front."""

@@ -2,17 +2,18 @@
 
 The box is ``[0, W] x [0, H]``, gravity ``g`` along -y.  Its partitions are a table
 of vertical segments of zero thickness (``x, bottom, top``), read from the float
-parameter vector ``fp`` (layout in :mod:`granular_clock.md.layout`, built by
-:mod:`granular_clock.md.geometry`): a new layout needs no new kernel code.  The
-faces of a segment are flat walls valid while the disc's centre is between its
-ends; the ends inside the box are corners (:func:`walls.corner_event`), handled
+parameter vector ``fp`` (layout in ``granular_clock.md.layout``, built by
+[`granular_clock.md.geometry`][granular_clock.md.geometry]): a new layout needs no new kernel code.
+The faces of a segment are flat walls valid while the disc's centre is between its
+ends; the ends inside the box are corners
+([`walls.corner_event`][granular_clock.md.walls.corner_event]), handled
 by the engine.  The floor is fixed at ``y = 0`` or, vibrating, a plate at
-``a sin(w t)`` (:mod:`granular_clock.md.floor`).
+``a sin(w t)`` ([`granular_clock.md.floor`][granular_clock.md.floor]).
 
 With one segment ``x = W/2`` from the floor to ``wall_h`` and a fixed floor,
-:func:`box_wall_event` does the very operations of
-:func:`granular_clock.md.walls.flat_wall_event` (the paper's box), so the
-trajectories of the default system are bit for bit those of the one-partition
+[`box_wall_event`][granular_clock.md.box.box_wall_event] does the very operations of
+[`granular_clock.md.walls.flat_wall_event`][granular_clock.md.walls.flat_wall_event] (the paper's
+box), so the trajectories of the default system are bit for bit those of the one-partition
 engine.
 """
 
@@ -77,9 +78,11 @@ def box_wall_event(x, y, vx, vy, r, t, fp, plate=None, cx=-1):
         its own: the compiled loop of a fixed floor has no plate code at all).
     cx : int
         The disc's base-grid column: the face scans then start at the column's
-        entries of the columns table (:func:`granular_clock.md.geometry.column_table`),
+        entries of the columns table
+        ([`granular_clock.md.geometry.column_table`][granular_clock.md.geometry.column_table]),
         skipping the segments the disc cannot meet; ``-1``, or a table of at most
-        :data:`SHORT_TABLE` segments, scans the whole table (same result).
+        [`SHORT_TABLE`][granular_clock.md.box.SHORT_TABLE] segments, scans the whole table (same
+        result).
 
     Returns
     -------

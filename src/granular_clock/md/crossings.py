@@ -10,9 +10,9 @@ flight is next brought forward (``md/engine.py``); a record is ``t`` (float64),
 
 Since every flight is a straight line in ``x`` (gravity acts in ``y``), the
 crossings up to any time follow from the state: those recorded, and those
-since each disc's last event (:func:`pending_crossings`).  Replaying them from
-the compartments at the start gives the occupancy at every later time
-(:func:`replay_occupancy`).
+since each disc's last event ([`pending_crossings`][granular_clock.md.crossings.pending_crossings]).
+Replaying them from the compartments at the start gives the occupancy at every later time
+([`replay_occupancy`][granular_clock.md.crossings.replay_occupancy]).
 """
 
 from __future__ import annotations
@@ -126,8 +126,8 @@ def cumulative_counts(start: np.ndarray, record: dict[str, np.ndarray]) -> np.nd
 
 def replay_occupancy(start: np.ndarray, record: dict[str, np.ndarray],
                      times: np.ndarray) -> np.ndarray:
-    """:func:`replay_counts` as fractions of each species, float64 ``[k, S, K]``
-    (the run file's ``occupancy``)."""
+    """[`replay_counts`][granular_clock.md.crossings.replay_counts] as fractions of each species,
+    float64 ``[k, S, K]`` (the run file's ``occupancy``)."""
     counts = replay_counts(start, record, times)
     total = np.asarray(start, dtype=np.int64).sum(axis=1)
     return counts / total[None, :, None]

@@ -1,22 +1,23 @@
 """The box as data: the tables the compiled loop reads, built once in Python.
 
-The partitions of a :class:`~granular_clock.config.SimulationConfig`
+The partitions of a [`SimulationConfig`][granular_clock.config.SimulationConfig]
 (``config.layout``: segments ``x, bottom, top``) become two tables appended to the
-engine's float parameters ``fp`` (layout in :mod:`granular_clock.md.layout`):
+engine's float parameters ``fp`` (layout in ``granular_clock.md.layout``):
 
 - segments ``[n, 3]``, sorted by ``x`` then ``bottom``, an end on the floor stored
   as ``-inf`` and one on the ceiling as ``+inf`` (the face then reaches as far as
   a disc can: a vibrating plate moves below ``y = 0``);
 - corners ``[m, 2]``: every end strictly inside the box, in the order of the
   segments (bottom before top), hence sorted by ``x``;
-- columns ``[nx, 6]`` (:func:`column_table`): for each column of the base grid,
-  the range of corners a disc there can reach before it leaves the column, and
+- columns ``[nx, 6]`` ([`column_table`][granular_clock.md.geometry.column_table]): for each column
+  of the base grid, the range of corners a disc there can reach before it leaves the column, and
   where the face scans start, so that the work of one event does not grow with
   the number of segments.
 
 The compartments are the regions between consecutive distinct partition
 positions (``config.boundaries``); a disc belongs to the compartment its centre's
-``x`` is in (:func:`compartment_of`), whatever the heights of the walls there.
+``x`` is in ([`compartment_of`][granular_clock.md.geometry.compartment_of]), whatever the heights of
+the walls there.
 """
 
 from __future__ import annotations
@@ -49,7 +50,7 @@ def corner_table(config: SimulationConfig) -> np.ndarray:
     return np.array(rows, dtype=np.float64).reshape(-1, 2)
 
 
-#: the columns of :func:`column_table`
+#: the columns of [`column_table`][granular_clock.md.geometry.column_table]
 COL_LO, COL_HI, COL_CORNER_FIRST, COL_CORNER_END, COL_SEG_RIGHT, COL_SEG_LEFT_END = range(6)
 COLUMN_WIDTH = 6
 

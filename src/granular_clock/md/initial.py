@@ -56,7 +56,8 @@ def place_discs(
         ``x = W/2``).
     rng : numpy Generator
     segments : ndarray [n, 3], optional
-        Partition segments ``(x, bottom, top)`` (:mod:`granular_clock.md.geometry`)
+        Partition segments ``(x, bottom, top)``
+        ([`granular_clock.md.geometry`][granular_clock.md.geometry])
         that discs never overlap, instead of the one given by ``wall_h``.
 
     Returns

@@ -23,17 +23,17 @@ EV_PCOUNT, CX, CY, PAIR_PARTNER, PAIR_PCOUNT, WALL_CODE`` (int32)
 A disc whose event is processed is thus two adjacent cache lines, and a
 candidate of a neighbour scan one (they count for large systems, whose state
 does not fit in cache).  Masses are the species' (``fp``, see
-:mod:`granular_clock.md.engine`).  Counters are 32-bit and wrap: they are only
+``granular_clock.md.engine``).  Counters are 32-bit and wrap: they are only
 compared for equality, and an event goes stale after one change.
 
 Saved states (checkpoints) keep the unpacked tables ``fdisc`` float64 ``[N, NF]``
-(columns :data:`FDISC_NAMES`, the masses included) and ``idisc`` int64
-``[N, NI]`` (columns :data:`IDISC_NAMES`): :mod:`granular_clock.md.state`
-converts.
+(columns [`FDISC_NAMES`][granular_clock.md.layout.FDISC_NAMES], the masses included) and ``idisc``
+int64 ``[N, NI]`` (columns [`IDISC_NAMES`][granular_clock.md.layout.IDISC_NAMES]):
+``granular_clock.md.state`` converts.
 
 ``grid`` int64
     ``[nx, ny, S, level_mult[S], level_nx[S], level_ny[S], level_off[S],
-    reach_k[S*S]]``: see :mod:`granular_clock.md.cells`.
+    reach_k[S*S]]``: see [`granular_clock.md.cells`][granular_clock.md.cells].
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ G_HEADER = 3
 
 # the float parameter vector ``fp`` of the engine: scalars first, then the species'
 # masses (``fp[P_MASS + s]``), then the box's tables (built once in Python by
-# :mod:`granular_clock.md.geometry`): ``P_NSEG`` partition segments from
+# [`granular_clock.md.geometry`][granular_clock.md.geometry]): ``P_NSEG`` partition segments from
 # ``fp[P_SEG]`` on, three numbers each (``x, bottom, top``, sorted by ``x`` then
 # ``bottom``; ``-inf``/``+inf`` for an end on the floor/ceiling), and ``P_NCORNER``
 # corners (end points inside the box) from ``fp[P_CORNER]`` on, two numbers each

@@ -1,18 +1,24 @@
 """What a run does besides the engine: operations attached to triggers.
 
-In the manner of HOOMD-blue's writers and updaters, a :class:`granular_clock.md.run.Run`
-is a :class:`~granular_clock.md.simulation.Simulation` plus a list of operations,
-each with a :mod:`trigger <granular_clock.md.triggers>`:
+In the manner of HOOMD-blue's writers and updaters, a
+[`granular_clock.md.run.Run`][granular_clock.md.run.Run]
+is a [`Simulation`][granular_clock.md.simulation.Simulation] plus a list of operations,
+each with a [trigger][granular_clock.md.triggers]:
 
-- :class:`Sampler`: the time series, one row of every :class:`Observable` per firing;
-- :class:`SnapshotWriter`: positions and velocities of all discs;
-- :class:`Checkpointer`: commits the engine state and the new rows to the run file;
-- :class:`Progress`: calls ``callback(time, collisions)`` (progress bars, logs);
-- :class:`Action`: any user function ``action(run)``, which may read or change
-  the simulation (a change is written into the run's history with
-  :meth:`granular_clock.md.run.Run.record_change`).
+- [`Sampler`][granular_clock.md.operations.Sampler]: the time series, one row of every
+  [`Observable`][granular_clock.md.operations.Observable] per firing;
+- [`SnapshotWriter`][granular_clock.md.operations.SnapshotWriter]: positions and velocities of all
+  discs;
+- [`Checkpointer`][granular_clock.md.operations.Checkpointer]: commits the engine state and the new
+  rows to the run file;
+- [`Progress`][granular_clock.md.operations.Progress]: calls ``callback(time, collisions)``
+  (progress bars, logs);
+- [`Action`][granular_clock.md.operations.Action]: any user function ``action(run)``, which may read
+  or change the simulation (a change is written into the run's history with
+  [`granular_clock.md.run.Run.record_change`][granular_clock.md.run.Run.record_change]).
 
-Observables are declared once (:func:`builtin_observables`); the sampler, the
+Observables are declared once
+([`builtin_observables`][granular_clock.md.operations.builtin_observables]); the sampler, the
 run file's writer and its readers iterate over the declarations, so an
 observable a user adds from Python (``run.add_observable(...)``) is sampled,
 written and read back like the built-in ones without touching the engine::
@@ -58,7 +64,7 @@ class Observable:
         Dataset name in ``/timeseries`` and key of ``RunResult.timeseries``.
     fn : callable
         ``fn(sim, observed) -> number or array``: ``sim`` the
-        :class:`~granular_clock.md.simulation.Simulation` at the sample time,
+        [`Simulation`][granular_clock.md.simulation.Simulation] at the sample time,
         ``observed`` what ``sim.observe()`` gave for this sample (computed once
         per sample for all observables).
     dims : tuple of str
@@ -132,7 +138,7 @@ def builtin_observables(n_compartments: int) -> list[Observable]:
 
 
 class Operation:
-    """Base class of the run's operations: a trigger and :meth:`act`."""
+    """Base class of the run's operations: a trigger and ``act``."""
 
     priority = 50
 

@@ -5,22 +5,24 @@ Dynamic arrays, in their saved form (checkpoints; the engine goes on bit for bit
 from them):
 
 - ``fdisc`` float64 ``[N, NF]`` and ``idisc`` int64 ``[N, NI]``: per-disc data,
-  columns named in :mod:`granular_clock.md.layout` (``FDISC_NAMES``,
+  columns named in ``granular_clock.md.layout`` (``FDISC_NAMES``,
   ``IDISC_NAMES``);
 - ``heads`` int64 ``[n_cells]``: first disc of each level cell;
 - ``tree`` int64 and ``tree_t`` float64 ``[B + L]``: the event queue
-  (:mod:`granular_clock.md.queue`);
+  ([`granular_clock.md.queue`][granular_clock.md.queue]);
 - ``rng`` uint64 ``[4]``: the engine's random stream; ``counts`` int64 ``[8]``:
-  event counters (:data:`granular_clock.md.engine.EVENT_KINDS`); ``clock``
-  float64 ``[1]``: current time.
+  event counters ([`granular_clock.md.engine.EVENT_KINDS`][granular_clock.md.engine.EVENT_KINDS]);
+  ``clock`` float64 ``[1]``: current time.
 
-In memory the per-disc data are packed instead (:mod:`granular_clock.md.layout`):
+In memory the per-disc data are packed instead (``granular_clock.md.layout``):
 the running state's ``fdisc`` and ``idisc`` are float64 and int32 views of one
 cache-aligned buffer (masses are the species', counters 32-bit), and ``tree``
 and ``tree_t`` strided views of one buffer of (time, disc) pairs
-(:func:`interleaved_tree`).  :func:`saved_state` and :func:`running_state`
-convert between the two forms; :func:`check_cell_lists` checks a saved state's
-links before the engine follows them.
+([`interleaved_tree`][granular_clock.md.state.interleaved_tree]).
+[`saved_state`][granular_clock.md.state.saved_state] and
+[`running_state`][granular_clock.md.state.running_state]
+convert between the two forms; [`check_cell_lists`][granular_clock.md.state.check_cell_lists] checks
+a saved state's links before the engine follows them.
 """
 
 from __future__ import annotations
@@ -170,8 +172,8 @@ def saved_state(running: dict[str, np.ndarray], mass: np.ndarray) -> dict[str, n
 
 def running_state(saved: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """A running state (fresh arrays) holding the saved state ``saved``, whose
-    arrays must have the dtypes of :data:`DYNAMIC_ARRAYS` and the shapes of
-    :func:`saved_shapes`."""
+    arrays must have the dtypes of [`DYNAMIC_ARRAYS`][granular_clock.md.state.DYNAMIC_ARRAYS] and
+    the shapes of [`saved_shapes`][granular_clock.md.state.saved_shapes]."""
     n = saved["fdisc"].shape[0]
     fdisc, idisc = packed_rows(n)
     for k, col in enumerate(FDISC_COLUMNS):

@@ -1,10 +1,13 @@
 """When a run's operations act: every ``dt`` of simulated time, every ``k``
 collisions, every ``s`` wall seconds, or after every call into the compiled loop.
 
-A trigger is asked two things by the run loop (:class:`granular_clock.md.run.Run`):
-where the engine must stop so that it can fire exactly (:meth:`Trigger.next_time`
-in simulated time, :meth:`Trigger.next_collisions` in collisions), and, after each
-call into the engine, whether it fires now (:meth:`Trigger.due`).  Simulated-time
+A trigger is asked two things by the run loop
+([`granular_clock.md.run.Run`][granular_clock.md.run.Run]):
+where the engine must stop so that it can fire exactly
+([`Trigger.next_time`][granular_clock.md.triggers.Trigger.next_time]
+in simulated time, [`Trigger.next_collisions`][granular_clock.md.triggers.Trigger.next_collisions]
+in collisions), and, after each call into the engine, whether it fires now
+([`Trigger.due`][granular_clock.md.triggers.Trigger.due]).  Simulated-time
 triggers fire on the exact grid ``t_k = phase + k dt`` (the engine stops there: its
 flights are lazy, so stopping does not change the trajectory); collision triggers
 at exactly every ``k``-th collision; wall-clock triggers at the first return from
@@ -39,7 +42,7 @@ class Trigger:
         return NEVER_COLLISIONS
 
     def due(self, time: float, collisions: int, wall: float) -> bool:
-        """Whether it fires now (the run then calls :meth:`fired`)."""
+        """Whether it fires now (the run then calls ``fired``)."""
         return False
 
     def fired(self, time: float, collisions: int, wall: float) -> None:

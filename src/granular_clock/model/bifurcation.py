@@ -1,20 +1,23 @@
 """The bifurcation diagram in ``A``: fixed-point branches, the cycle, its end.
 
-:func:`bifurcation_diagram` assembles, at fixed ``R`` and ``lam``:
+[`bifurcation_diagram`][granular_clock.model.bifurcation.bifurcation_diagram] assembles, at fixed
+``R`` and ``lam``:
 
 - the local bifurcations (Hopf and pitchfork of the symmetric state; Hopf and
-  saddle-node of the asymmetric branches, see :mod:`.continuation`);
-- the **cycle branches** by continuation (:mod:`.model_cycles`): from the
-  symmetric state's Hopf point (largest ``A``) and from the asymmetric pair's
+  saddle-node of the asymmetric branches, see [`.continuation`][granular_clock.model.continuation]);
+- the **cycle branches** by continuation ([`.model_cycles`][granular_clock.model.model_cycles]):
+  from the symmetric state's Hopf point (largest ``A``) and from the asymmetric pair's
   Hopf points, stable and unstable, with periods and Floquet multipliers;
 - the **lower transition** where the stable cycle from the symmetric Hopf point
-  ends, with its ``kind`` read off that branch (:func:`.model_cycles.lower_end`:
+  ends, with its ``kind`` read off that branch
+  ([`.model_cycles.lower_end`][granular_clock.model.model_cycles.lower_end]:
   ``fold`` at a fold of cycles, ``homoclinic`` if the period diverges first...);
 - the stable limit cycle measured by integration on the ``A`` grid of the rows
   (each step starts on the previous cycle), a cross-check of the branch;
-- :func:`locate_lower_transition` (bisection by integration) and the period-law
-  fits of :func:`fit_period_law` remain available: a fit of
-  ``T = a + b ln(1/(A - A_c))`` (global, homoclinic-type: a cycle that comes
+- [`locate_lower_transition`][granular_clock.model.bifurcation.locate_lower_transition] (bisection
+  by integration) and the period-law fits of
+  [`fit_period_law`][granular_clock.model.bifurcation.fit_period_law] remain available: a
+  fit of ``T = a + b ln(1/(A - A_c))`` (global, homoclinic-type: a cycle that comes
   close to a saddle object spends ``(1/mu) ln(1/delta)`` near it, ``mu`` its
   unstable rate) against ``T = a + b (A - A_c)^(-1/2)`` (saddle-node on the
   invariant circle, SNIC) and ``T = T_c - b (A - A_c)^(1/2)`` (saddle-node of
@@ -101,9 +104,12 @@ class LowerTransition:
     bracket : (float, float)
         ``A`` just without / just with the cycle.
     kind : str
-        From the cycle branch (:func:`.model_cycles.lower_end`): ``"fold"``,
+        From the cycle branch
+        ([`.model_cycles.lower_end`][granular_clock.model.model_cycles.lower_end]): ``"fold"``,
         ``"homoclinic"``, ``"period-doubling"``, ``"torus"`` or ``"hopf"``; from the
-        older bisection :func:`locate_lower_transition` the best period-law fit.
+        older bisection
+        [`locate_lower_transition`][granular_clock.model.bifurcation.locate_lower_transition] the
+        best period-law fit.
     cycle_state : array, shape (4,)
         A point of the cycle at the upper end of the bracket.
     scaling : PeriodScaling or None
@@ -228,7 +234,8 @@ def locate_lower_transition(
 
 @dataclass
 class BifurcationDiagram:
-    """Everything :func:`bifurcation_diagram` found (see the module docstring)."""
+    """Everything [`bifurcation_diagram`][granular_clock.model.bifurcation.bifurcation_diagram]
+    found (see the module docstring)."""
 
     R: float
     lam: float
@@ -340,9 +347,10 @@ def bifurcation_diagram(
     A_min, A_max : float or None
         Range of ``A`` (``0 < A_min < A_max``).  If either is ``None``, every Hopf
         and pitchfork point of the symmetric state is found first
-        (:func:`.continuation.all_symmetric_bifurcations`) and the range is
-        :func:`.continuation.range_containing` them (``[0.85 A_first, 1.15 A_last]``);
-        a limit given is kept.
+        ([`all_symmetric_bifurcations`][granular_clock.model.continuation.all_symmetric_bifurcations])
+        and the range is
+        [`.continuation.range_containing`][granular_clock.model.continuation.range_containing] them
+        (``[0.85 A_first, 1.15 A_last]``); a limit given is kept.
     n_A : int
         Grid points for the regime rows (>= 2).
     variant : str

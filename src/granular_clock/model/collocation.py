@@ -9,13 +9,14 @@ across a strongly expanding region (the monodromy's entries grow like
 a sparse, well-conditioned boundary-value problem whose mesh is moved to where the
 orbit bends (the mesh adaptation below), it needs no integrator inside the Newton
 loop, and its Floquet multipliers follow from the same linear algebra
-(condensation of the collocation blocks, :func:`monodromy`).
+(condensation of the collocation blocks, [`monodromy`][granular_clock.model.collocation.monodromy]).
 
 Discretisation.  Time is rescaled to ``tau = t / T`` in ``[0, 1]``, so a cycle is a
 solution of ``dx/dtau = T f(x, p)`` with ``x(0) = x(1)``.  A mesh
 ``0 = tau_0 < ... < tau_N = 1`` carries on each interval a polynomial of degree
-``m`` (:data:`DEGREE` = 4) given by its values at ``m + 1`` equally spaced nodes
-(the last node of an interval is the first of the next, the very last is the first
+``m`` ([`DEGREE`][granular_clock.model.collocation.DEGREE] = 4) given by its values at ``m + 1``
+equally spaced nodes (the last node of an interval is the first of the next, the very last is the
+first
 node again: periodicity is built in).  The collocation equations hold at the ``m``
 Gauss-Legendre points of each interval.  With ``N`` intervals and dimension ``d``
 the unknowns are ``N m d`` node values, the period ``T`` and the parameter ``p``;
@@ -292,8 +293,9 @@ def _lu(A):  # noqa: ANN001, ANN202
 
 @dataclass(frozen=True)
 class NewtonResult:
-    """Outcome of :func:`correct`; ``lu`` is the factorised matrix of the last iteration
-    (with the arclength row it gives the branch's tangent, :func:`tangent_from_lu`)."""
+    """Outcome of [`correct`][granular_clock.model.collocation.correct]; ``lu`` is the factorised
+    matrix of the last iteration (with the arclength row it gives the branch's tangent,
+    [`tangent_from_lu`][granular_clock.model.collocation.tangent_from_lu])."""
 
     orbit: Orbit
     converged: bool
@@ -384,13 +386,14 @@ def tangent_at(problem: Problem, orbit: Orbit, previous: Tangent | None, *,
 
 
 def tangent_from_lu(orbit: Orbit, lu: object, *, weight_T: float = 1.0) -> Tangent:
-    """Unit tangent from the last Newton matrix of a pseudo-arclength :func:`correct`.
+    """Unit tangent from the last Newton matrix of a pseudo-arclength
+    [`correct`][granular_clock.model.collocation.correct].
 
     That matrix is the linearised collocation, the phase condition against the
     step's reference cycle and the row of the previous tangent: solving it with
     right-hand side ``e_last`` gives the tangent of the branch, oriented along the
-    previous one (the same system as :func:`tangent_at` but for the phase
-    reference, and without a second factorisation).
+    previous one (the same system as [`tangent_at`][granular_clock.model.collocation.tangent_at] but
+    for the phase reference, and without a second factorisation).
     """
     n = orbit.X.size
     rhs = np.zeros(n + 2)

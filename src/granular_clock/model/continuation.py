@@ -2,10 +2,11 @@
 
 - Symmetric branch ``(1/2, 1/2, 1/4, 1/4)``: exists for all ``A``.  Its
   eigenvalues are ``-sign*lam`` (mode ``s_L + s_R``) and the roots of the cubic
-  of :func:`~granular_clock.model.equations.symmetric_characteristic_coefficients`,
+  of
+  [`symmetric_characteristic_coefficients`][granular_clock.model.equations.symmetric_characteristic_coefficients],
   so its **Hopf** points are the roots of ``c1 c2 - c3`` (with ``c2 > 0``,
   ``omega = sqrt(c2)``) and its **pitchfork** points (steady, symmetry-breaking)
-  the roots of ``c3``; both are refined with :func:`scipy.optimize.brentq`.
+  the roots of ``c3``; both are refined with ``scipy.optimize.brentq``.
 - Asymmetric branches: pseudo-arclength continuation of the reduced system
   ``g(n, m; A) = 0`` (two equations, unknowns ``(n, m, A)``), so folds are passed.
   **Saddle-node** points are where ``dA/ds`` changes sign (refined by solving
@@ -315,6 +316,7 @@ def asymmetric_bifurcations(branch: Branch, R: float, lam: float, *,
 
 
 def check_range(name: str, lo: float, hi: float) -> None:
-    """``lo < hi`` or a :class:`UserInputError` naming the range."""
+    """``lo < hi`` or a [`UserInputError`][granular_clock.errors.UserInputError] naming the
+    range."""
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise UserInputError(f"{name} range must satisfy min < max, got [{lo!r}, {hi!r}]")

@@ -1,17 +1,21 @@
 """Pseudo-arclength continuation of limit cycles in one parameter, and what branches do.
 
-The cycles are discretised by orthogonal collocation (:mod:`.collocation`, where
+The cycles are discretised by orthogonal collocation
+([`.collocation`][granular_clock.model.collocation], where
 the choice of collocation over shooting is explained).  A branch is started
 
-- from a **Hopf point** (:func:`start_from_hopf`): the first cycle is the
-  linear one ``x0 + eps Re(q exp(2 pi i tau))`` (``q`` the critical eigenvector),
+- from a **Hopf point** ([`start_from_hopf`][granular_clock.model.cycle_branch.start_from_hopf]):
+  the first cycle is the linear one ``x0 + eps Re(q exp(2 pi i tau))`` (``q`` the critical
+  eigenvector),
   corrected with the pseudo-arclength condition along that direction;
-- from a **cycle found by integration** (:func:`start_from_integration`): one
+- from a **cycle found by integration**
+  ([`start_from_integration`][granular_clock.model.cycle_branch.start_from_integration]): one
   period of the trajectory is sampled onto the mesh and corrected at fixed
   parameter.
 
-Along the branch (:func:`continue_cycles`) every point carries its period,
-amplitudes and Floquet multipliers (the trivial multiplier, closest to 1, first).
+Along the branch ([`continue_cycles`][granular_clock.model.cycle_branch.continue_cycles]) every
+point carries its period, amplitudes and Floquet multipliers (the trivial multiplier, closest to 1,
+first).
 Special points are found by sign changes of test functions between two steps and
 located by the secant method on the step length (each trial is a full corrector
 solve), to ``|test| < 1e-9``:
@@ -27,11 +31,13 @@ A branch ends (``end``) when the parameter leaves its range (``"range"``), the
 cycle shrinks to a point (``"hopf"``: amplitude below ``amplitude_floor``, the
 branch has reached a Hopf point), the period exceeds ``period_max``
 (``"homoclinic"``: the period grows without bound while the parameter converges,
-see :func:`homoclinic_fit`; also when the corrector gives up on such an approach,
-:func:`_homoclinic_signature`: period grown by half, and the branch parallel to
-the period axis or a multiplier above 1e6), the step budget is spent (``"steps"``) or the
+see [`homoclinic_fit`][granular_clock.model.cycle_branch.homoclinic_fit]; also when the corrector
+gives up on such an approach,
+[`_homoclinic_signature`][granular_clock.model.cycle_branch._homoclinic_signature]: period grown by
+half, and the branch parallel to the period axis or a multiplier above 1e6), the step budget is
+spent (``"steps"``) or the
 corrector fails even with the smallest step (``"failed"``).  A failure before
-the first step is an error (:class:`~granular_clock.errors.UserInputError`).
+the first step is an error ([`UserInputError`][granular_clock.errors.UserInputError]).
 """
 
 from __future__ import annotations
@@ -128,7 +134,8 @@ class CycleBranch:
         Why the branch stopped (module docstring).
     parameter : str
     homoclinic : dict or None
-        :func:`homoclinic_fit` of the last points when ``end == "homoclinic"``.
+        [`homoclinic_fit`][granular_clock.model.cycle_branch.homoclinic_fit] of the last points when
+        ``end == "homoclinic"``.
     """
 
     points: list[CyclePoint]
@@ -280,7 +287,7 @@ def continue_cycles(
         Stop (``end = "hopf"``) once every amplitude is below this.
     max_intervals : int
         The mesh is doubled (up to this) when a cycle's defect exceeds
-        :data:`MAX_DEFECT`.
+        [`MAX_DEFECT`][granular_clock.model.cycle_branch.MAX_DEFECT].
     tol : float
         Newton tolerance (largest update component).
     detect : bool

@@ -139,7 +139,7 @@ def jacobian_array(
     Parameters
     ----------
     y : array, shape (..., 4)
-    A, R, lam, sign : as in :func:`rhs_array`
+    A, R, lam, sign : as in [`rhs_array`][granular_clock.model.equations.rhs_array]
 
     Returns
     -------

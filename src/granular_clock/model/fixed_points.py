@@ -2,7 +2,8 @@
 
 At a fixed point ``s_L = n m`` and ``s_R = (1-n)(1-m)`` (for both variants), so
 the fixed points are the zeros of the two-variable *reduced* field
-``g(n, m) = (dn/dt, dm/dt)`` evaluated there.  :func:`find_fixed_points` runs a
+``g(n, m) = (dn/dt, dm/dt)`` evaluated there.
+[`find_fixed_points`][granular_clock.model.fixed_points.find_fixed_points] runs a
 vectorised Newton iteration on ``g`` from a grid of starts in ``(0, 1)^2``,
 keeps the converged, distinct roots and classifies them with the eigenvalues of
 the full 4x4 analytic Jacobian.

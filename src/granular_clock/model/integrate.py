@@ -1,10 +1,12 @@
-"""Deterministic integration of the model and the common entry point :func:`simulate_model`.
+"""Deterministic integration of the model and the common entry point
+[`simulate_model`][granular_clock.model.integrate.simulate_model].
 
-The deterministic model is integrated by :func:`scipy.integrate.solve_ivp`
+The deterministic model is integrated by ``scipy.integrate.solve_ivp``
 (default ``LSODA``, which switches to a stiff BDF method using the analytic
 Jacobian when needed; ``Radau``/``BDF`` use it always) with tight tolerances, and
-sampled on a uniform grid.  With ``D > 0`` :func:`simulate_model` hands over to
-:func:`granular_clock.model.noise.simulate_noisy`.
+sampled on a uniform grid.  With ``D > 0``
+[`simulate_model`][granular_clock.model.integrate.simulate_model] hands over to
+[`granular_clock.model.noise.simulate_noisy`][granular_clock.model.noise.simulate_noisy].
 """
 
 from __future__ import annotations
@@ -60,7 +62,8 @@ class ModelRun:
 
 
 def check_positive(name: str, value: object, *, allow_zero: bool = False) -> float:
-    """Validate a positive (or non-negative) finite number, else :class:`UserInputError`."""
+    """Validate a positive (or non-negative) finite number, else
+    [`UserInputError`][granular_clock.errors.UserInputError]."""
     if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
         raise UserInputError(f"{name} must be a number, got {value!r}")
     value = float(value)
@@ -72,7 +75,8 @@ def check_positive(name: str, value: object, *, allow_zero: bool = False) -> flo
 
 
 def check_state(y0: ArrayLike | None) -> NDArray[np.float64]:
-    """Initial state as a float array of shape (4,) (default :data:`DEFAULT_Y0`)."""
+    """Initial state as a float array of shape (4,) (default
+    [`DEFAULT_Y0`][granular_clock.model.integrate.DEFAULT_Y0])."""
     if y0 is None:
         return np.array(DEFAULT_Y0, dtype=float)
     y = np.asarray(y0, dtype=float)
@@ -124,7 +128,7 @@ def integrate_deterministic(
     dt_sample : float
         Output step; samples at ``0, dt_sample, ...`` up to ``t_end``.
     method : str
-        A :func:`scipy.integrate.solve_ivp` method; the implicit ones get the
+        A ``scipy.integrate.solve_ivp`` method; the implicit ones get the
         analytic Jacobian.
     rtol, atol : float
         Tolerances.
@@ -180,7 +184,7 @@ def simulate_model(
         Output sampling step.
     D : float
         Noise strength, >= 0: ``dX = f(X) dt + sqrt(2 D) dW`` on each noisy
-        component (see :mod:`granular_clock.model.noise`).  ``D = 0`` uses the
+        component (see ``granular_clock.model.noise``).  ``D = 0`` uses the
         adaptive deterministic integrator.
     seed : int, optional
         Seed of the noise (``numpy.random.default_rng``).

@@ -1,7 +1,8 @@
 """numba kernels: scalar vector field, fixed-step Heun (noise) and RK4 (grids).
 
 Plain functions on floats and arrays, no configs or files.  They
-compute the same field as :func:`granular_clock.model.equations.rhs_array`; a
+compute the same field as
+[`granular_clock.model.equations.rhs_array`][granular_clock.model.equations.rhs_array]; a
 test checks that they agree.
 """
 

@@ -1,10 +1,10 @@
 """The model's limit cycles by continuation in ``A`` (issue 13), and what ends them.
 
-Branches of cycles of the four-variable model (:mod:`.cycle_branch`,
-collocation in :mod:`.collocation`) started from the symmetric state's Hopf
-point, from the asymmetric pair's Hopf point, or from a cycle found by
-integration.  :func:`lower_end` reads off the branch where the stable cycle
-followed down from the symmetric Hopf point ends and why (the ``kind`` of the
+Branches of cycles of the four-variable model ([`.cycle_branch`][granular_clock.model.cycle_branch],
+collocation in [`.collocation`][granular_clock.model.collocation]) started from the symmetric
+state's Hopf point, from the asymmetric pair's Hopf point, or from a cycle found by
+integration.  [`lower_end`][granular_clock.model.model_cycles.lower_end] reads off the branch where
+the stable cycle followed down from the symmetric Hopf point ends and why (the ``kind`` of the
 lower transition in ``model bifurcation``):
 
 - ``"fold"``: a fold of cycles (LPC) where the stable cycle meets an unstable one;
@@ -37,7 +37,7 @@ MODEL_MAX_STEP = 0.05
 
 
 def model_problem(R: float, lam: float, variant: str = "relaxation") -> Problem:
-    """The model's field as a :class:`~.collocation.Problem` in the parameter ``A``."""
+    """The model's field as a ``Problem`` in the parameter ``A``."""
     sign = ModelParams(1.0, R, lam, variant).relaxation_sign
     return Problem(lambda x, A: rhs_array(x, A, R, lam, sign),
                    lambda x, A: jacobian_array(x, A, R, lam, sign), 4, "A")

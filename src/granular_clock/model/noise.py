@@ -57,7 +57,7 @@ def simulate_noisy(
     dt_sample : float
         Output sampling step.
     seed : int, optional
-        Seed of :func:`numpy.random.default_rng`.
+        Seed of ``numpy.random.default_rng``.
     n_realisations : int
         Number of realisations (vectorised over the leading axis).
     noise_on : {"all", "nm"}

@@ -10,7 +10,7 @@ fixed-step RK4 kernel (numba, parallel over points) and classified on the last
 
 Where attractors coexist (e.g. just above the lower transition) the Fig. 1a
 start decides.  Near a Hopf point the approach is slow and a thin band may be
-misclassified; the analytic Hopf line of :func:`~.continuation.hopf_line` is
+misclassified; the analytic Hopf line of ``hopf_line`` is
 drawn over the regions for that reason.
 """
 
@@ -39,7 +39,8 @@ class PhaseDiagram:
     R : array, shape (n_R,)
     A : array, shape (n_A,)
     regime : int array, shape (n_A, n_R)
-        Codes of :data:`REGIME_CODES` (0 homogeneous, 1 periodic, 2 asymmetric).
+        Codes of [`REGIME_CODES`][granular_clock.model.phase_diagram.REGIME_CODES] (0 homogeneous, 1
+        periodic, 2 asymmetric).
     swing_n : array, shape (n_A, n_R)
         Peak-to-peak of ``n`` over the window.
     mean_n : array, shape (n_A, n_R)

@@ -4,15 +4,17 @@ Curves in the plane (``q``, ``A``), where ``q`` is ``R`` (at fixed ``lam``) or
 ``lam`` (at fixed ``R``):
 
 - **Hopf** and **pitchfork** of the symmetric state: for each ``q`` every root of
-  the scalar functions of :func:`.continuation.all_symmetric_bifurcations`
+  the scalar functions of
+  [`.continuation.all_symmetric_bifurcations`][granular_clock.model.continuation.all_symmetric_bifurcations]
   (closed-form coefficients, bracketed and refined: exact to ~1e-12);
 - **Hopf** of the asymmetric pair: its branch continued in ``A`` at each ``q``
-  (:func:`.continuation.continue_asymmetric`), Hopf points refined on it;
+  ([`.continuation.continue_asymmetric`][granular_clock.model.continuation.continue_asymmetric]),
+  Hopf points refined on it;
 - **fold of cycles** (LPC): continued in ``q`` by steps.  At each new ``q`` the
   previous fold's cycle, moved a little to the stable side in ``A``, is corrected
   by collocation at fixed ``A`` and continued in ``A`` until the fold (located as
-  in :mod:`.cycle_branch`).  The curve ends where that fails (the fold disappears,
-  e.g. into a codimension-two point) or leaves the range.
+  in [`.cycle_branch`][granular_clock.model.cycle_branch]).  The curve ends where that fails (the
+  fold disappears, e.g. into a codimension-two point) or leaves the range.
 
 **Codimension-two points** are marked where two sampled curves cross (piecewise
 linear intersection), named by the pair (``hopf/pitchfork`` of the symmetric
@@ -173,7 +175,8 @@ def fold_curve(parameter: str, values: NDArray[np.float64], fixed: dict[str, flo
 
 def _next_fold(parameter: str, q: float, fixed: dict[str, float], point: CyclePoint
                ) -> CyclePoint | None:
-    """The fold at ``q`` from the fold ``point`` at a nearby ``q`` (see :func:`fold_curve`)."""
+    """The fold at ``q`` from the fold ``point`` at a nearby ``q`` (see
+    [`fold_curve`][granular_clock.model.two_parameter.fold_curve])."""
     R, lam = _rl(parameter, q, fixed)
     problem = model_problem(R, lam)
     orbit, tangent = point.orbit, point.tangent
@@ -270,7 +273,8 @@ def check_parameter(parameter: str) -> None:
 
 def _raster(parameter: str, values: NDArray[np.float64], fixed: dict[str, float],
             A_range: tuple[float, float], n_A: int) -> dict[str, object]:
-    """Regimes from the Fig. 1a start on the grid (as :mod:`.phase_diagram`)."""
+    """Regimes from the Fig. 1a start on the grid (as
+    [`.phase_diagram`][granular_clock.model.phase_diagram])."""
     from granular_clock.model.phase_diagram import phase_diagram
 
     if parameter == "R":

@@ -1,8 +1,9 @@
 """Animation of a run's snapshots: the box with both species and ``n_i^L(t)``.
 
-:func:`animate_run` writes a GIF (matplotlib's Pillow writer, always available)
-or an MP4 (ffmpeg, only when ``ffmpeg`` is on the ``PATH``).  Each frame shows the
-box with the discs to scale (as :func:`~granular_clock.plots.snapshots.plot_snapshot`),
+[`animate_run`][granular_clock.plots.animation.animate_run] writes a GIF (matplotlib's Pillow
+writer, always available) or an MP4 (ffmpeg, only when ``ffmpeg`` is on the ``PATH``).  Each frame
+shows the
+box with the discs to scale (as [`plot_snapshot`][granular_clock.plots.snapshots.plot_snapshot]),
 a time label with the fractions in box L, and below it the run's ``n_i^L(t)``
 with a cursor at the frame's time.
 """
@@ -27,7 +28,7 @@ from granular_clock.plots.snapshots import (
     species_color,
 )
 
-#: File suffixes :func:`animate_run` can write.
+#: File suffixes [`animate_run`][granular_clock.plots.animation.animate_run] can write.
 FORMATS = (".gif", ".mp4")
 
 

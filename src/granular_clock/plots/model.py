@@ -19,7 +19,8 @@ def _axes(ax: Any = None) -> Any:
 
 
 def plot_time_series(run: Any, ax: Any = None, *, t_min: float = 0.0) -> Any:
-    """``n(t)`` and ``m(t)`` of a :class:`~granular_clock.model.ModelRun` (Fig. 2b, right)."""
+    """``n(t)`` and ``m(t)`` of a [`ModelRun`][granular_clock.model.integrate.ModelRun] (Fig. 2b,
+    right)."""
     ax = _axes(ax)
     sel = run.t >= t_min
     y = run.y if run.y.ndim == 2 else run.y[0]

@@ -1,14 +1,15 @@
 """The paper's figures 2 and 3, from runs, a sweep table and the model.
 
-- :func:`plot_fig2a_bifurcation` -- Fig. 2a left: oscillation amplitude and
-  ``A_asym`` against ``gamma`` (an event-driven sweep);
-- :func:`plot_fig2a_spectrum` -- Fig. 2a right: Fourier transform of the
-  autocorrelation of ``n_i^L(t)`` of a long run at ``gamma = 0.48``, log scale,
+- [`plot_fig2a_bifurcation`][granular_clock.plots.paper.plot_fig2a_bifurcation] -- Fig. 2a left:
+  oscillation amplitude and ``A_asym`` against ``gamma`` (an event-driven sweep);
+- [`plot_fig2a_spectrum`][granular_clock.plots.paper.plot_fig2a_spectrum] -- Fig. 2a right: Fourier
+  transform of the autocorrelation of ``n_i^L(t)`` of a long run at ``gamma = 0.48``, log scale,
   main peak and satellites marked;
-- :func:`plot_fig2b` -- Fig. 2b: ``n_i^L(t)`` of the simulation at ``gamma = 0.58``
-  beside the model's ``n, m`` at ``lam = 0.1, R = 3, A = 1.67``;
-- :func:`plot_fig3` -- Fig. 3: the model's bifurcation diagram in ``A`` and its
-  phase diagram in ``(R, A)`` (drawn by :mod:`granular_clock.plots.model`).
+- [`plot_fig2b`][granular_clock.plots.paper.plot_fig2b] -- Fig. 2b: ``n_i^L(t)`` of the simulation
+  at ``gamma = 0.58`` beside the model's ``n, m`` at ``lam = 0.1, R = 3, A = 1.67``;
+- [`plot_fig3`][granular_clock.plots.paper.plot_fig3] -- Fig. 3: the model's bifurcation diagram in
+  ``A`` and its phase diagram in ``(R, A)`` (drawn by
+  [`granular_clock.plots.model`][granular_clock.plots.model]).
 
 Notation as in the paper: ``n_1^L`` and ``n_2^L`` are the fractions of small and
 big discs in box L (``n`` and ``m`` in the model), ``gamma = T_G / (m g H)``.
@@ -42,15 +43,17 @@ def _species_symbol(index: int) -> str:
 def plot_fig2a_bifurcation(table: Any, ax: Any = None, *, parameter: str = "gamma") -> Any:
     """Paper Fig. 2a (left): oscillation amplitude and ``A_asym`` against ``gamma``.
 
-    Drawn by :func:`granular_clock.plots.sweep.plot_bifurcation` (every replica as a
-    marker, their mean as a line, each point's interval shaded by its regime),
+    Drawn by
+    [`granular_clock.plots.sweep.plot_bifurcation`][granular_clock.plots.sweep.plot_bifurcation]
+    (every replica as a marker, their mean as a line, each point's interval shaded by its regime),
     with the paper's axis label and title.
 
     Parameters
     ----------
     table : SweepResult or pandas.DataFrame
-        The sweep (:func:`granular_clock.analysis.sweep.run_sweep`), with columns
-        ``gamma``, ``regime``, ``oscillation_<species>``, ``asymmetry_<species>``.
+        The sweep
+        ([`granular_clock.analysis.sweep.run_sweep`][granular_clock.analysis.sweep.run_sweep]), with
+        columns ``gamma``, ``regime``, ``oscillation_<species>``, ``asymmetry_<species>``.
         Oscillation amplitude: half the mean peak-to-peak swing per cycle
         (``docs/analysis.md``); ``A_asym = <|n_i^L - 1/2|>``.
     ax : matplotlib Axes, optional
@@ -103,9 +106,9 @@ def plot_fig2a_spectrum(
         Names of the columns, for the legend.
     t_min : float, optional
         Start of the stationary part; default automatic
-        (:func:`~granular_clock.analysis.stationary.stationary_part`).
+        ([`stationary_part`][granular_clock.analysis.stationary.stationary_part]).
     spectrum_kwargs : mapping, optional
-        Passed to :class:`~granular_clock.analysis.Spectrum`.
+        Passed to [`Spectrum`][granular_clock.analysis.spectrum.Spectrum].
     gamma, collisions : optional
         For the title.
 
@@ -228,7 +231,7 @@ def plot_fig2b(
     n_left : array_like, shape (n, 2)
         Simulation fractions in box L (small, big).
     model_run : ModelRun, optional
-        The model's trajectory; default :func:`model_fig2b`.
+        The model's trajectory; default [`model_fig2b`][granular_clock.plots.paper.model_fig2b].
     axes : pair of Axes, optional
         Where to draw (simulation, model); default a new figure.
     species_names : sequence of str
@@ -286,10 +289,12 @@ def model_fig3(
     Parameters
     ----------
     bifurcation : mapping, optional
-        Keyword arguments of :func:`granular_clock.model.bifurcation.bifurcation_diagram`
+        Keyword arguments of
+        [`granular_clock.model.bifurcation.bifurcation_diagram`][granular_clock.model.bifurcation.bifurcation_diagram]
         (``n_A``, ``A_min``, ``A_max``, ``locate_transition``...).
     phase : mapping, optional
-        Keyword arguments of :func:`granular_clock.model.phase_diagram.phase_diagram`
+        Keyword arguments of
+        [`granular_clock.model.phase_diagram.phase_diagram`][granular_clock.model.phase_diagram.phase_diagram]
         (``n_R``, ``n_A``, ``R_range``, ``A_range``, ``t_end``...).
 
     Returns
@@ -313,19 +318,21 @@ def plot_fig3(
 ) -> Any:
     """Paper Fig. 3: the model's (a) bifurcation diagram in ``A`` and (b) phase diagram.
 
-    The diagrams are computed by :func:`model_fig3` (unless given) and drawn by
-    :func:`granular_clock.plots.model.plot_bifurcation_diagram` and
-    :func:`~granular_clock.plots.model.plot_phase_diagram`.
+    The diagrams are computed by [`model_fig3`][granular_clock.plots.paper.model_fig3] (unless
+    given) and drawn by
+    [`plot_bifurcation_diagram`][granular_clock.plots.model.plot_bifurcation_diagram] and
+    [`plot_phase_diagram`][granular_clock.plots.model.plot_phase_diagram].
 
     Parameters
     ----------
     diagrams : (BifurcationDiagram, PhaseDiagram), optional
-        Precomputed diagrams; default :func:`model_fig3` of ``bifurcation`` and
-        ``phase``.
+        Precomputed diagrams; default [`model_fig3`][granular_clock.plots.paper.model_fig3] of
+        ``bifurcation`` and ``phase``.
     axes : pair of Axes, optional
         Where to draw; default a new figure.
     bifurcation, phase : mapping, optional
-        Keyword arguments of the two computations (see :func:`model_fig3`).
+        Keyword arguments of the two computations (see
+        [`model_fig3`][granular_clock.plots.paper.model_fig3]).
 
     Returns
     -------

@@ -1,10 +1,12 @@
 """Snapshots of the box: walls, partition, discs to scale (paper, Fig. 1).
 
-:func:`plot_snapshot` draws one configuration; :func:`plot_fig1` the paper's four
+[`plot_snapshot`][granular_clock.plots.snapshots.plot_snapshot] draws one configuration;
+[`plot_fig1`][granular_clock.plots.snapshots.plot_fig1] the paper's four
 panels of one run (the Fig. 1a start and three moments of the first oscillation),
-chosen from the run's ``n_left`` series by :func:`fig1_times`.
+chosen from the run's ``n_left`` series by
+[`fig1_times`][granular_clock.plots.snapshots.fig1_times].
 
-Discs are drawn as an :class:`~matplotlib.collections.EllipseCollection` per
+Discs are drawn as an ``EllipseCollection`` per
 species in data units, so a disc of diameter ``sigma`` covers ``sigma`` on both
 axes whatever the figure size (the axes have an equal aspect ratio).  Lengths are
 in ``sigma1`` (small-disc diameters).
@@ -105,7 +107,7 @@ def draw_discs(
     species: ArrayLike,
     config: SimulationConfig,
 ) -> list[Any]:
-    """Add one :class:`EllipseCollection` of discs per species, to scale.
+    """Add one ``EllipseCollection`` of discs per species, to scale.
 
     Parameters
     ----------
@@ -341,7 +343,7 @@ def plot_fig1(run: Any, times: Sequence[float] | None = None, *, fig: Any = None
         Fig. 1a state (small discs in box L, big in box R).
     times : sequence of 4 floats, optional
         Times of the panels; the snapshots closest to them are drawn.  Default
-        :func:`fig1_times` of the run's ``n_left``.
+        [`fig1_times`][granular_clock.plots.snapshots.fig1_times] of the run's ``n_left``.
     fig : matplotlib Figure, optional
         Figure to draw on; ``None`` makes a new one.
 

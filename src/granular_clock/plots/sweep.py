@@ -2,9 +2,9 @@
 one-component demon beside the Eggers pitchfork (paper, section 2).
 
 The Eggers one-component model ``dn/dt = -n F(n) + (1 - n) F(1 - n)`` with
-``F(n) = exp(-n^2 / A)`` comes from :mod:`granular_clock.model.eggers`
-(:func:`eggers_branches` tabulates its fixed points).  Linearising at
-``n = 1/2``: ``f'(1/2) = -2 F(1/2) (1 - 1/(2A))``, so the symmetric state loses
+``F(n) = exp(-n^2 / A)`` comes from [`granular_clock.model.eggers`][granular_clock.model.eggers]
+([`eggers_branches`][granular_clock.plots.sweep.eggers_branches] tabulates its fixed points).
+Linearising at ``n = 1/2``: ``f'(1/2) = -2 F(1/2) (1 - 1/(2A))``, so the symmetric state loses
 stability at ``A_c = 1/2`` and two asymmetric states ``n_* = 1/2 +- a`` branch
 off (supercritical pitchfork, ``a ~ sqrt(A_c - A)``).
 """
@@ -35,7 +35,7 @@ EGGERS_A_CRITICAL = EGGERS_PITCHFORK_A
 
 def eggers_branches(A_values: ArrayLike) -> dict[str, np.ndarray]:
     """Fixed points of the Eggers model against ``A`` (from
-    :func:`granular_clock.model.eggers.eggers_fixed_points`).
+    [`granular_clock.model.eggers.eggers_fixed_points`][granular_clock.model.eggers.eggers_fixed_points]).
 
     Parameters
     ----------
@@ -200,15 +200,16 @@ def plot_one_component(
     ----------
     result : SweepResult or pandas.DataFrame
         A ``gamma`` sweep of one species
-        (:func:`~granular_clock.analysis.sweep.one_component_sweep`).
+        ([`one_component_sweep`][granular_clock.analysis.sweep.one_component_sweep]).
     species : str, optional
         The species column; default the only one.
     A_values : array_like, optional
         ``A`` grid of the Eggers panel; default 0.15 .. 0.8.
     threshold : float, optional
         Estimate ``gamma_c`` where ``A_asym`` crosses this level
-        (:func:`critical_value`); default: from the regime column, midway between
-        the largest ``gamma`` classified ``asymmetric`` and the next point.  The
+        ([`critical_value`][granular_clock.plots.sweep.critical_value]); default: from the regime
+        column, midway between the largest ``gamma`` classified ``asymmetric`` and the next point.
+        The
         dotted line is the binomial noise level ``sqrt(2/pi) sqrt(1/(4N))`` of
         ``A_asym`` for ``N`` independent discs at ``n = 1/2``.
     axes : pair of Axes, optional
