@@ -5,8 +5,8 @@ the paper have ``m = 1``), gravity ``g`` (default 1), so times are in
 ``sqrt(sigma1/g)``.  The floor temperature is ``T_G = gamma * m * g * H`` with the
 reference mass ``m = 1``.
 
-A TOML file holds the :class:`SimulationConfig` fields as top-level keys and one
-``[[species]]`` table per species::
+A TOML file holds the [`SimulationConfig`][granular_clock.config.SimulationConfig] fields as
+top-level keys and one ``[[species]]`` table per species::
 
     gamma = 0.58
     alpha = 0.95
@@ -40,7 +40,7 @@ from typing import Any
 
 from granular_clock.errors import UserInputError
 
-#: Initial states understood by :func:`granular_clock.md.initial.initial_state`.
+#: Initial states understood by ``granular_clock.md.initial.initial_state``.
 INITIAL_STATES = ("segregated", "random", "file")
 #: Largest seed: a signed 64-bit integer, as stored in the run file's attributes.
 SEED_MAX = 2**63 - 1
@@ -511,7 +511,8 @@ class SimulationConfig:
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any]) -> SimulationConfig:
-        """Build from a mapping; unknown keys raise :class:`UserInputError`."""
+        """Build from a mapping; unknown keys raise
+        [`UserInputError`][granular_clock.errors.UserInputError]."""
         known = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - known)
         if unknown:
@@ -555,7 +556,8 @@ class SimulationConfig:
         return config_html(self)
 
     def to_toml(self) -> str:
-        """TOML text that :meth:`from_toml` reads back to an equal config."""
+        """TOML text that [`from_toml`][granular_clock.config.SimulationConfig.from_toml] reads back
+        to an equal config."""
         lines = []
         for key, value in self.to_dict().items():
             if key in ("species", "partitions") or value is None:

@@ -19,15 +19,16 @@ The layout is documented in ``docs/files.md``; in short::
     /checkpoint/<name>    engine state, stored bit for bit; attr meta (optional)
 
 Dimensions are HDF5 dimension scales in the netCDF-4 convention, and the file
-carries the CF conventions (:mod:`granular_clock.io.conventions`), so
+carries the CF conventions ([`granular_clock.io.conventions`][granular_clock.io.conventions]), so
 ``xarray.open_dataset(path, group="timeseries")`` gives named dimensions with
 ``t`` as the index (cf_xarray's T axis), ``species``, ``side``, ``kind``, and
-units that :data:`granular_clock.units.ureg` parses.  (Files written before
+units that ``granular_clock.units.ureg`` parses.  (Files written before
 the conventions have a value-less ``sample`` and ``frame`` dimension instead of
 ``t``; every reader here reads both.)  The first axis of the layouts below,
 named ``sample``, is the dimension ``t`` in the file.
 
-Every write goes through :func:`granular_clock.io.atomic.atomic_write`: a crash at
+Every write goes through
+[`granular_clock.io.atomic.atomic_write`][granular_clock.io.atomic.atomic_write]: a crash at
 any instant leaves the previous complete file or the new complete file.
 
 Units: lengths in ``sigma1``, masses in ``m``, times in ``sqrt(sigma1/g)``,
@@ -58,8 +59,8 @@ if TYPE_CHECKING:  # pragma: no cover
 #: Value of the root attribute ``format`` of every run file.
 FORMAT = "granular_clock.run"
 #: Newest layout version this code reads; files with a larger one are refused.
-#: :func:`write_run` writes version 1 (the whole file at once); append-only
-#: files (:mod:`granular_clock.io.appender`) are version 2.
+#: [`write_run`][granular_clock.io.runfile.write_run] writes version 1 (the whole file at
+#: once); append-only files (``granular_clock.io.appender``) are version 2.
 FORMAT_VERSION = 2
 WHOLE_FILE_FORMAT_VERSION = 1
 
@@ -184,8 +185,9 @@ class RunData:
         writer stored; plus ``event_kinds`` (list of str) when ``events`` is there.
     snapshots : dict, LazySnapshots or None
         ``t`` [k], ``x``, ``y``, ``vx``, ``vy`` [k, N] float64, or ``None``
-        (a :class:`LazySnapshots` with ``read_run(..., load_snapshots=False)``).
-        The per-disc ``species`` and ``diameter`` of the file's snapshots are
+        (a [`LazySnapshots`][granular_clock.io.runfile.LazySnapshots] with
+        ``read_run(..., load_snapshots=False)``). The per-disc ``species`` and ``diameter`` of the
+        file's snapshots are
         ``final["species"]`` and ``final["diameter"]``.
     final : dict
         ``x``, ``y``, ``vx``, ``vy``, ``diameter``, ``mass`` [N] float64,
@@ -273,7 +275,7 @@ def write_run(
     extra_attrs : mapping, optional
         More root attributes; numbers and strings are stored as they are,
         anything else (bools too: netCDF-C drops boolean attributes)
-        JSON-encoded, and decoded again by :func:`read_run`.
+        JSON-encoded, and decoded again by [`read_run`][granular_clock.io.runfile.read_run].
 
     Raises
     ------
@@ -580,7 +582,7 @@ def _extra_dimension(group: h5py.Group, scales: dict, name: str, size: int) -> s
 
 def _write_snapshots(f: h5py.File, snapshots: dict[str, np.ndarray]) -> None:
     """The snapshots along the dimension ``t`` (per-disc constants are added by
-    :func:`~granular_clock.io.conventions.stamp_conventions` from ``/final``)."""
+    [`stamp_conventions`][granular_clock.io.conventions.stamp_conventions] from ``/final``)."""
     group = f.create_group("snapshots")
     group.attrs["description"] = "full states every snapshot_interval of simulated time"
     n_discs = snapshots["x"].shape[1]
@@ -703,7 +705,7 @@ def _read_group(group: h5py.Group, skip: tuple[str, ...] = (),
 
 def read_run(path: str | Path, *, load_checkpoint: bool = False,
              load_snapshots: bool = True) -> RunData:
-    """Read a run file written by :func:`write_run`.
+    """Read a run file written by [`write_run`][granular_clock.io.runfile.write_run].
 
     Parameters
     ----------
@@ -713,7 +715,8 @@ def read_run(path: str | Path, *, load_checkpoint: bool = False,
         Also load the checkpoint arrays (needed to resume; can be large).
     load_snapshots : bool
         Load the snapshots (``False``: ``snapshots`` is a
-        :class:`LazySnapshots` that reads a field from the file when asked).
+        [`LazySnapshots`][granular_clock.io.runfile.LazySnapshots] that reads a field from the file
+        when asked).
 
     Returns
     -------
@@ -896,12 +899,12 @@ def read_root_attrs(path: str | Path) -> dict[str, Any]:
 
 
 def open_timeseries(path: str | Path) -> xarray.Dataset:
-    """The ``/timeseries`` group as an in-memory :class:`xarray.Dataset`.
+    """The ``/timeseries`` group as an in-memory ``xarray.Dataset``.
 
     Dimensions: ``t`` (the sample times, an index: ``ds.sel(t=...)``),
     ``species`` (coordinate: species names), ``side`` (coordinate ``["L",
     "R"]``), ``compartment`` and ``kind`` (event kind names).  Every variable
-    has the CF attributes ``units`` (pint syntax, :data:`granular_clock.units.ureg`)
+    has the CF attributes ``units`` (pint syntax, ``granular_clock.units.ureg``)
     and ``long_name``, ``t`` also ``axis = "T"``, for files written before the
     CF conventions too (their ``sample`` dimension becomes ``t``).  The root
     attributes of the file (format, package version, config JSON, ``complete``
@@ -916,7 +919,7 @@ def open_timeseries(path: str | Path) -> xarray.Dataset:
     Raises
     ------
     FileFormatError
-        As :func:`read_run`.
+        As [`read_run`][granular_clock.io.runfile.read_run].
     """
     import xarray
 
