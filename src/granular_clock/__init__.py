@@ -4,8 +4,8 @@ The package follows Lambiotte, Salazar & Brenig, *From particle segregation to t
 granular clock*: an event-driven simulation of a binary mixture of inelastic hard
 discs (``granular_clock.md``), the four-variable empirical model
 ([`granular_clock.model`][granular_clock.model]), signal analysis
-([`granular_clock.analysis`][granular_clock.analysis]),
-files (``granular_clock.io``) and figures ([`granular_clock.plots`][granular_clock.plots]).
+([`granular_clock.analysis`][granular_clock.analysis]), files (``granular_clock.io``) and figures
+([`granular_clock.plots`][granular_clock.plots]).
 
 The names most work needs are here::
 

@@ -5,8 +5,8 @@ Each concern registers its own sub-commands from a ``commands`` module
 a ``register(subparsers)`` function; the handlers call the same public functions a
 notebook would.  Heavy imports happen inside handlers so that ``--help`` is fast.
 
-Bad input ([`UserInputError`][granular_clock.errors.UserInputError]) becomes one line on
-stderr and exit status 2, never a traceback.
+Bad input ([`UserInputError`][granular_clock.errors.UserInputError]) becomes one line on stderr and
+exit status 2, never a traceback.
 """
 
 from __future__ import annotations
@@ -61,10 +61,10 @@ def _command_word(argv: Sequence[str]) -> str | None:
 def build_parser(command: str | None = None, *, lazy: bool = False) -> argparse.ArgumentParser:
     """The parser of ``granular-clock``.
 
-    By default every command module is imported and registers its commands.  With
-    ``lazy=True`` only the module of ``command`` is (none when ``command`` is
-    ``None`` or unknown); the other commands are names with their help line, enough
-    for ``--help``, ``--version`` and the error of an unknown command.
+    By default every command module is imported and registers its commands. With ``lazy=True`` only
+    the module of ``command`` is (none when ``command`` is ``None`` or unknown); the other commands
+    are names with their help line, enough for ``--help``, ``--version`` and the error of an unknown
+    command.
     """
     parser = argparse.ArgumentParser(
         prog="granular-clock",

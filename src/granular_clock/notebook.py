@@ -1,13 +1,11 @@
 """HTML views for notebooks: what ``_repr_html_`` of a configuration and a run shows.
 
 [`config_html`][granular_clock.notebook.config_html] renders a
-[`SimulationConfig`][granular_clock.config.SimulationConfig]
-(its scalar fields, the species and the partition segments as tables);
-[`run_html`][granular_clock.notebook.run_html] a run (a
-[`RunData`][granular_clock.io.runfile.RunData] read from a file
-or a [`RunResult`][granular_clock.md.run.RunResult]): file, completeness, samples,
-simulated time, collisions, snapshots, then its configuration.  Every value is
-HTML-escaped.
+[`SimulationConfig`][granular_clock.config.SimulationConfig] (its scalar fields, the species and the
+partition segments as tables); [`run_html`][granular_clock.notebook.run_html] a run (a
+[`RunData`][granular_clock.io.runfile.RunData] read from a file or a
+[`RunResult`][granular_clock.md.run.RunResult]): file, completeness, samples, simulated time,
+collisions, snapshots, then its configuration. Every value is HTML-escaped.
 """
 
 from __future__ import annotations

@@ -10,12 +10,10 @@ and their data into one folder::
 figure                 needs
 =====================  =========================================================
 Fig. 1                 one run at ``clock_gamma`` (0.58) with snapshots
-Fig. 2a left           a sweep in ``gamma`` ([`run_sweep`][granular_clock.analysis.sweep.run_sweep])
-Fig. 2a right          one long run at ``spectrum_gamma`` (0.48)
-Fig. 2b                the Fig. 1 run and the model at ``lam=0.1, R=3, A=1.67``
-Fig. 3                 the model's bifurcation and phase diagrams
-Fig. 3b curves         the model's two-parameter curves (full plan only)
-animation              the Fig. 1 run (``clock.gif``)
+Fig. 2a left a sweep in ``gamma`` ([`run_sweep`][granular_clock.analysis.sweep.run_sweep]) Fig. 2a
+right one long run at ``spectrum_gamma`` (0.48) Fig. 2b the Fig. 1 run and the model at
+``lam=0.1, R=3, A=1.67`` Fig. 3 the model's bifurcation and phase diagrams Fig. 3b curves the
+model's two-parameter curves (full plan only) animation the Fig. 1 run (``clock.gif``)
 =====================  =========================================================
 
 Layout of the output folder ``DIR``::
@@ -112,17 +110,15 @@ class ReproducePlan:
         Keyword arguments of
         [`granular_clock.plots.paper.model_fig3`][granular_clock.plots.paper.model_fig3]:
         ``bifurcation`` (for
-        [`bifurcation_diagram`][granular_clock.model.bifurcation.bifurcation_diagram])
-        and ``phase`` (for [`phase_diagram`][granular_clock.model.phase_diagram.phase_diagram])
-        dicts; empty means the model's defaults (41 values of ``A``, a 100 x 100
-        ``(R, A)`` grid: about a minute).
+        [`bifurcation_diagram`][granular_clock.model.bifurcation.bifurcation_diagram]) and ``phase``
+        (for [`phase_diagram`][granular_clock.model.phase_diagram.phase_diagram]) dicts; empty means
+        the model's defaults (41 values of ``A``, a 100 x 100 ``(R, A)`` grid: about a minute).
     curves : dict or None
         The two-parameter curves of the model over its raster phase diagram
         (``fig3_curves.png``, [`model_curves`][granular_clock.reproduce.model_curves]): keyword
         arguments of [`model_curves`][granular_clock.reproduce.model_curves] (``{}`` its defaults:
-        23 values of
-        ``R``, a 60 x 60 raster, several minutes); ``None`` skips the figure (the quick plan: the
-        fold of cycles is continued value by value and is slow).
+        23 values of ``R``, a 60 x 60 raster, several minutes); ``None`` skips the figure (the quick
+        plan: the fold of cycles is continued value by value and is slow).
     one_component_gammas : tuple of float
         ``gamma`` values of the one-component demon (paper, section 2: 300 equal
         discs in a 40 x 40 box, random start; ``()`` skips it), drawn beside the
@@ -323,9 +319,9 @@ def run_single(task: Mapping[str, Any], progress: Any = None) -> dict[str, Any]:
         ``config`` (dict of a [`SimulationConfig`][granular_clock.config.SimulationConfig]),
         ``path``, ``label``.
     progress : dict-like, optional
-        Shared mapping (a ``multiprocessing.Manager`` dict across processes)
-        in which ``progress[label]`` is kept at the run's simulated time, updated
-        every couple of wall seconds.
+        Shared mapping (a ``multiprocessing.Manager`` dict across processes) in which
+        ``progress[label]`` is kept at the run's simulated time, updated every couple of wall
+        seconds.
 
     Returns
     -------
@@ -738,8 +734,8 @@ def model_curves(
     Returns
     -------
     (figure, dict)
-        The figure and ``TwoParameterDiagram.to_dict`` without the raster
-        (its size), plus the options.
+        The figure and ``TwoParameterDiagram.to_dict`` without the raster (its size), plus the
+        options.
     """
     import matplotlib.pyplot as plt
 

@@ -16,22 +16,21 @@ and reduces::
 It is its own registry, not pint's default one: here ``m`` is the disc mass
 and ``g`` gravity (not the metre and the gram), and nothing of SI is defined.
 
-In the run files every quantity says ``units = "1"`` (a number in the reduced
-units, which udunits and every pint registry read right) and carries its reduced
-unit in the attribute ``reduced_units`` (``REDUCED_UNITS``; pint syntax,
-``UNIT_STRINGS``, stamped by
+In the run files every quantity says ``units = "1"`` (a number in the reduced units, which udunits
+and every pint registry read right) and carries its reduced unit in the attribute ``reduced_units``
+(``REDUCED_UNITS``; pint syntax, ``UNIT_STRINGS``, stamped by
 [`stamp_conventions`][granular_clock.io.conventions.stamp_conventions]).
-[`reduced_units`][granular_clock.units.reduced_units] reads it (or, in files stamped
-before it, ``units``, where the reduced unit was), and
-[`quantify`][granular_clock.units.quantify] gives a dataset its reduced units with
+[`reduced_units`][granular_clock.units.reduced_units] reads it (or, in files stamped before it,
+``units``, where the reduced unit was), and [`quantify`][granular_clock.units.quantify] gives a
+dataset its reduced units with
 pint-xarray::
 
     from granular_clock.units import quantify ts = quantify(xarray.open_dataset("run.h5",
     group="timeseries"))
     ts["t"].pint.units                                    # tau
 
-The ``sqrt(...)`` spelling of files written before pint's syntax is translated
-by a preprocessor of this registry.
+The ``sqrt(...)`` spelling of files written before pint's syntax is translated by a preprocessor of
+this registry.
 """
 
 from __future__ import annotations

@@ -1,8 +1,8 @@
 """Asymmetry and oscillation amplitudes of the fractions ``n_left`` (paper, Fig. 2a).
 
 All functions take the stationary part (see
-[`stationary_part`][granular_clock.analysis.stationary.stationary_part]) and return one value
-per species.
+[`stationary_part`][granular_clock.analysis.stationary.stationary_part]) and return one value per
+species.
 """
 
 from __future__ import annotations
@@ -54,9 +54,9 @@ def oscillation_amplitude(
 ) -> NDArray[np.float64]:
     """Half the mean peak-to-peak swing per cycle of the smoothed signal.
 
-    See ``granular_clock.analysis.cycles`` for the smoothing (moving average
-    over 1/8 of the period) and the cycle detection.  For a sinusoid of amplitude
-    ``a`` this gives ``0.974 a`` plus a small positive bias from the residual noise.
+    See ``granular_clock.analysis.cycles`` for the smoothing (moving average over 1/8 of the period)
+    and the cycle detection. For a sinusoid of amplitude ``a`` this gives ``0.974 a`` plus a small
+    positive bias from the residual noise.
 
     Parameters
     ----------

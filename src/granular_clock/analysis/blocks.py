@@ -6,10 +6,9 @@ of their mean.  Here the cycles (or the stationary record) are cut into
 consecutive, non-overlapping blocks, a block's value is computed on its own, and
 the standard error of the whole-run value is ``std(block values) / sqrt(B)``:
 honest when a block is longer than the correlation
-([`CYCLES_A_BLOCK`][granular_clock.analysis.blocks.CYCLES_A_BLOCK]
-cycles; time blocks of at least [`PERIODS_A_BLOCK`][granular_clock.analysis.blocks.PERIODS_A_BLOCK]
-periods), and not given (``None``) with fewer than
-[`MIN_BLOCKS`][granular_clock.analysis.blocks.MIN_BLOCKS] blocks.
+([`CYCLES_A_BLOCK`][granular_clock.analysis.blocks.CYCLES_A_BLOCK] cycles; time blocks of at least
+[`PERIODS_A_BLOCK`][granular_clock.analysis.blocks.PERIODS_A_BLOCK] periods), and not given
+(``None``) with fewer than [`MIN_BLOCKS`][granular_clock.analysis.blocks.MIN_BLOCKS] blocks.
 """
 
 from __future__ import annotations
@@ -58,9 +57,9 @@ def time_blocks(t: ArrayLike, period: float) -> list[NDArray[np.intp]]:
 def cycle_blocks(t: ArrayLike, crossing_times: ArrayLike,
                  per_block: int = CYCLES_A_BLOCK) -> list[NDArray[np.intp]]:
     """Index ranges of blocks of ``per_block`` whole cycles (between the up-crossing
-    times of ``granular_clock.analysis.cycles``): a statistic of a periodic
-    signal over a block then covers whole cycles (blocks cut anywhere share the
-    cut cycle, which makes neighbouring blocks anticorrelated and their spread an
+    times of ``granular_clock.analysis.cycles``): a statistic of a periodic signal over a block then
+    covers whole cycles (blocks cut anywhere share the cut cycle, which makes neighbouring blocks
+    anticorrelated and their spread an
     overestimate)."""
     t = np.asarray(t, dtype=np.float64)
     edges = np.asarray(crossing_times, dtype=np.float64)[::max(int(per_block), 1)]

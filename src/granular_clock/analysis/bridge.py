@@ -1,8 +1,7 @@
 """From the simulation to the model and back: each run's escape rates fitted
 ([`granular_clock.analysis.fluxes`][granular_clock.analysis.fluxes]), the fitted model's attractor
 measured ([`granular_clock.model.cycles.measure_cycle`][granular_clock.model.cycles.measure_cycle]),
-and its
-regime, period and phase lag set beside the run's own
+and its regime, period and phase lag set beside the run's own
 ([`granular_clock.analysis.runs.analyze`][granular_clock.analysis.runs.analyze]).
 
 Units: the model's time is ``k0`` times the simulation's, so its period in
@@ -10,10 +9,9 @@ simulation time units is ``T_model / k0``.  Phase lags are of the big discs
 behind the small ones, in cycles in ``(-1/2, 1/2]``, for both.  The model's
 regime: ``periodic`` when integration finds a limit cycle, else ``asymmetric``
 when its fixed point reached has ``|n - 1/2|`` or ``|m - 1/2|`` above
-``ASYMMETRY``, else ``homogeneous``.  ``A_threshold``: the largest ``A`` at
-which the model's symmetric state is unstable at the fitted ``R`` and ``lam``
-(the fitted ``A`` must lie below it for the model to leave the homogeneous
-state).
+``ASYMMETRY``, else ``homogeneous``. ``A_threshold``: the largest ``A`` at which the model's
+symmetric state is unstable at the fitted ``R`` and ``lam`` (the fitted ``A`` must lie below it for
+the model to leave the homogeneous state).
 """
 
 from __future__ import annotations

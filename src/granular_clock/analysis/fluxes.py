@@ -265,8 +265,8 @@ def run_escape_data(run: Any, *, t_min: float = 0.0, blocks: int = 10,
                     index: int = 0,
                     crossings: dict[str, NDArray[Any]] | None = None) -> EscapeData:
     """[`EscapeData`][granular_clock.analysis.fluxes.EscapeData] of a run (a
-    [`RunResult`][granular_clock.md.run.RunResult],
-    [`RunData`][granular_clock.io.runfile.RunData] with its ``crossings`` given, or a
+    [`RunResult`][granular_clock.md.run.RunResult], [`RunData`][granular_clock.io.runfile.RunData]
+    with its ``crossings`` given, or a
     run file's path)."""
     from pathlib import Path
 
@@ -592,10 +592,10 @@ class ModelFit:
     simulation time unit: model time = ``k0`` t); ``beta``: ``s = beta sigma``;
     ``lam_sim``: the segregation relaxation per simulation time unit, ``lam`` the
     model's (``lam_sim / k0``); ``relaxation``:
-    [`fit_relaxation`][granular_clock.analysis.fluxes.fit_relaxation]'s
-    regression ``sigma = offset + slope s`` (the model: 0 and ``1 / beta``) and
-    its ``r2``.  ``errors``: bootstrap standard errors of each
-    (``nan`` without a bootstrap); ``escapes``, ``duration``: what the fit saw.
+    [`fit_relaxation`][granular_clock.analysis.fluxes.fit_relaxation]'s regression
+    ``sigma = offset + slope s`` (the model: 0 and ``1 / beta``) and its ``r2``. ``errors``:
+    bootstrap standard errors of each (``nan`` without a bootstrap); ``escapes``, ``duration``: what
+    the fit saw.
     """
 
     A: float

@@ -4,8 +4,8 @@ Sign convention: the lag of ``y`` behind ``x``.  If ``y(t) = x(t - d)``, the lag
 ``+d``: positive means ``y`` (the big discs) lags ``x`` (the small discs).
 
 Estimator: with ``C_xy(k)`` the biased cross-covariance
-([`cross_covariance`][granular_clock.analysis.correlation.cross_covariance]) and the same Hann
-lag window ``w`` as [`Spectrum`][granular_clock.analysis.spectrum.Spectrum],
+([`cross_covariance`][granular_clock.analysis.correlation.cross_covariance]) and the same Hann lag
+window ``w`` as [`Spectrum`][granular_clock.analysis.spectrum.Spectrum],
 
     S_xy(f0) = sum_{|k| <= M} w(|k|) C_xy(k) exp(-2 pi i f0 k dt),
 
@@ -15,8 +15,8 @@ it is that over ``f0``.
 
 In the clock the two fractions move in opposition: small discs leave box L while
 big discs enter it, ``m(t) - 1/2 ~ -(n(t - d) - 1/2)``.  The plain lag is then
-near ``1/2``; ``PhaseLag.antiphase_cycles`` is the lag of ``1 - y`` behind
-``x`` (plain lag minus 1/2, wrapped), which is ``d / P`` itself.
+near ``1/2``; ``PhaseLag.antiphase_cycles`` is the lag of ``1 - y`` behind ``x`` (plain lag minus
+1/2, wrapped), which is ``d / P`` itself.
 """
 
 from __future__ import annotations

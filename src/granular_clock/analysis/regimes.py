@@ -4,11 +4,10 @@ The criteria (full text and justification in ``docs/analysis.md``) are applied t
 the stationary part, in this order; the first that holds wins.
 
 1. **periodic** -- every species oscillates: the autocorrelation of its smoothed
-   signal (the moving average of ``cycles``) dips to
-   ``rho <= acf_dip`` (-0.4) somewhere in lags ``[P/4, 3P/4]``, ``P`` the
-   spectral peak period; it makes at least ``min_cycles`` (6) cycles whose
-   durations have a coefficient of variation ``<= max_period_cv`` (0.5); and its
-   oscillation amplitude is ``>= min_oscillation_amplitude`` (0.1).
+   signal (the moving average of ``cycles``) dips to ``rho <= acf_dip`` (-0.4) somewhere in lags
+   ``[P/4, 3P/4]``, ``P`` the spectral peak period; it makes at least ``min_cycles`` (6) cycles
+   whose durations have a coefficient of variation ``<= max_period_cv`` (0.5); and its oscillation
+   amplitude is ``>= min_oscillation_amplitude`` (0.1).
 2. **asymmetric** -- some species has ``|<n> - 1/2| >= asymmetry`` (0.15) and no
    species with ``A_asym >= asymmetry`` switches side (see below): a species that
    hovers about 1/2, whose noise may carry it briefly across both sides, does not

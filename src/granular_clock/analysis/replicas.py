@@ -3,22 +3,19 @@ the oscillation.
 
 A sweep with ``K`` seeds runs ``K`` independent simulations (same parameters,
 seeds ``seed, seed + 1, ...`` in point order) at every value.
-[`summarize`][granular_clock.analysis.replicas.summarize]
-turns their rows into one row per value: the mean of every numeric column over
-the replicas where it is defined, its standard error ``s / sqrt(n)`` (``s`` the
-sample standard deviation, ``ddof = 1``; ``None`` below two replicas), the number
-``n`` of replicas that gave it, and the majority regime with the share of
-replicas that agree.
+[`summarize`][granular_clock.analysis.replicas.summarize] turns their rows into one row per value:
+the mean of every numeric column over the replicas where it is defined, its standard error
+``s / sqrt(n)`` (``s`` the sample standard deviation, ``ddof = 1``; ``None`` below two replicas),
+the number ``n`` of replicas that gave it, and the majority regime with the share of replicas that
+agree.
 
 [`oscillation_onset`][granular_clock.analysis.replicas.oscillation_onset] estimates where the
-oscillation is born, ``gamma*``, from the squared oscillation amplitude.  Near a supercritical Hopf
-point the
-amplitude of the cycle grows as the square root of the distance from it, so
-``A_osc^2`` falls linearly to zero at the onset: a straight line is fitted to
-``A_osc^2`` against the parameter over the periodic points nearest the
-homogeneous side, and its root is the estimate.  Its confidence interval comes
-from a bootstrap over replicas (each point's replicas resampled with
-replacement, the line refitted, the 2.5 and 97.5 percentiles of the roots).
+oscillation is born, ``gamma*``, from the squared oscillation amplitude. Near a supercritical Hopf
+point the amplitude of the cycle grows as the square root of the distance from it, so ``A_osc^2``
+falls linearly to zero at the onset: a straight line is fitted to ``A_osc^2`` against the parameter
+over the periodic points nearest the homogeneous side, and its root is the estimate. Its confidence
+interval comes from a bootstrap over replicas (each point's replicas resampled with replacement, the
+line refitted, the 2.5 and 97.5 percentiles of the roots).
 """
 
 from __future__ import annotations

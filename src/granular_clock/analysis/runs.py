@@ -16,8 +16,8 @@ def analyze(run: Any, *, t_min: float | None = None) -> dict[str, Any]:
     ----------
     run : str, Path, RunData or RunResult
         A run file, a run read with
-        [`granular_clock.io.read_run`][granular_clock.io.runfile.read_run], or the
-        result of [`granular_clock.md.run.simulate`][granular_clock.md.run.simulate].
+        [`granular_clock.io.read_run`][granular_clock.io.runfile.read_run], or the result of
+        [`granular_clock.md.run.simulate`][granular_clock.md.run.simulate].
     t_min : float, optional
         Discard samples before this simulated time (in ``sqrt(sigma1/g)``) as
         transient; by default the transient is detected (``docs/analysis.md``).
@@ -27,9 +27,9 @@ def analyze(run: Any, *, t_min: float | None = None) -> dict[str, Any]:
     dict
         [`granular_clock.analysis.analyze_signal`][granular_clock.analysis.summary.analyze_signal]'s
         summary of the run's ``n_left`` [samples, species] series, plus ``run`` (``path``,
-        ``complete``, ``gamma``), ``box`` (compartments, boundaries, floor) and,
-        for more than two compartments, ``clusters``.  JSON-able; the same dict
-        ``granular-clock analyze --json`` prints.
+        ``complete``, ``gamma``), ``box`` (compartments, boundaries, floor) and, for more than two
+        compartments, ``clusters``. JSON-able; the same dict ``granular-clock analyze --json``
+        prints.
 
     Raises
     ------

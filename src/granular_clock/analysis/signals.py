@@ -43,8 +43,8 @@ def as_signal(
     Raises
     ------
     UserInputError
-        Wrong shapes, fewer than ``MIN_SAMPLES`` samples, non-finite values or
-        a non-uniform time grid.
+        Wrong shapes, fewer than ``MIN_SAMPLES`` samples, non-finite values or a non-uniform time
+        grid.
     """
     t = np.asarray(t, dtype=np.float64)
     x = np.asarray(values, dtype=np.float64)

@@ -1,8 +1,8 @@
 """Power spectrum as the Fourier transform of the autocorrelation (paper, Fig. 2a).
 
 [`Spectrum`][granular_clock.analysis.spectrum.Spectrum] follows the freud pattern: configure in
-``__init__``, ``compute(t, signal)`` returns ``self``, results are read-only properties that
-refuse to be read before ``compute``, ``plot(ax=None)`` draws the result.
+``__init__``, ``compute(t, signal)`` returns ``self``, results are read-only properties that refuse
+to be read before ``compute``, ``plot(ax=None)`` draws the result.
 
 Estimator (Blackman--Tukey)
 ---------------------------
@@ -39,15 +39,13 @@ The lag-windowed estimate is distributed as ``S(f) chi^2_nu / nu`` with
 Hann window: 8 at the default ``M = n / 3``), so the pointwise ``level`` band of
 the true spectrum is ``[nu P / chi^2_nu(1 - a/2), nu P / chi^2_nu(a/2)]``, ``a =
 1 - level``
-([`Spectrum.confidence_band`][granular_clock.analysis.spectrum.Spectrum.confidence_band]).  A local
+([`Spectrum.confidence_band`][granular_clock.analysis.spectrum.Spectrum.confidence_band]). A local
 maximum is a peak only if it stands above its valley, the higher of the two minima that separate it
-from
-higher ground on either side (its topographic prominence, scipy.signal's
-``peak_prominences``): the ratio of two estimates more than a bandwidth apart is
-``F(nu, nu)``-distributed when the spectrum is flat between them, and a candidate
-is kept when ``P_peak / P_valley`` exceeds the ``1 - significance / k``
-quantile of ``F(nu, nu)``, ``k`` the number of candidates (Bonferroni: at most a
-``significance`` chance, 1 % by default, that any noise wiggle passes).
+from higher ground on either side (its topographic prominence, scipy.signal's ``peak_prominences``):
+the ratio of two estimates more than a bandwidth apart is ``F(nu, nu)``-distributed when the
+spectrum is flat between them, and a candidate is kept when ``P_peak / P_valley`` exceeds the
+``1 - significance / k`` quantile of ``F(nu, nu)``, ``k`` the number of candidates (Bonferroni: at
+most a ``significance`` chance, 1 % by default, that any noise wiggle passes).
 """
 
 from __future__ import annotations

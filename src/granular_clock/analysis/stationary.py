@@ -96,8 +96,7 @@ def stationary_part(
     Raises
     ------
     UserInputError
-        If fewer than ``MIN_SAMPLES``
-        samples remain after ``t_min``.
+        If fewer than ``MIN_SAMPLES`` samples remain after ``t_min``.
     """
     t_arr, x, _ = as_signal(t, n_left)
     if t_min is None:

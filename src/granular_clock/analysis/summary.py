@@ -56,9 +56,9 @@ SWING_FACTOR = 2.0
 
 def _too_few_samples(t: ArrayLike, n_left: ArrayLike, t_min: float | None) -> dict | None:
     """``None`` if the record and its stationary part hold
-    [`MIN_SAMPLES`][granular_clock.analysis.summary.MIN_SAMPLES]
-    samples; else what is known about the shortfall.  A ``t_min`` given by the
-    caller that leaves too few samples is not a verdict but an error
+    [`MIN_SAMPLES`][granular_clock.analysis.summary.MIN_SAMPLES] samples; else what is known about
+    the shortfall. A ``t_min`` given by the caller that leaves too few samples is not a verdict but
+    an error
     ([`stationary_part`][granular_clock.analysis.stationary.stationary_part] raises it)."""
     t_arr = np.asarray(t, dtype=np.float64)
     if t_arr.ndim != 1:
@@ -310,12 +310,11 @@ def analyze_signal(
 def _within_run_errors(ts: np.ndarray, xs: np.ndarray, names: Sequence[str], spectra: Any,
                        cycles: Any, unresolved: Mapping[str, Any]) -> dict[str, Any]:
     """Standard errors from blocks of one run
-    ([`granular_clock.analysis.blocks`][granular_clock.analysis.blocks]):
-    of the mean cycle period and the oscillation amplitude from blocks of cycles,
-    of the asymmetry amplitude from blocks of whole cycles (time blocks without
-    cycles), of the phase lag from blocks of its cycle-by-cycle values
-    ([`per_cycle_lags`][granular_clock.analysis.blocks.per_cycle_lags]); ``None`` where there
-    are too few blocks.  (The cross-spectral lag computed on blocks of the record
+    ([`granular_clock.analysis.blocks`][granular_clock.analysis.blocks]): of the mean cycle period
+    and the oscillation amplitude from blocks of cycles, of the asymmetry amplitude from blocks of
+    whole cycles (time blocks without cycles), of the phase lag from blocks of its cycle-by-cycle
+    values ([`per_cycle_lags`][granular_clock.analysis.blocks.per_cycle_lags]); ``None`` where there
+    are too few blocks. (The cross-spectral lag computed on blocks of the record
     gave half the spread between independent runs: not used.)"""
     from granular_clock.analysis.blocks import block_error, per_cycle_lags, time_block_error
 

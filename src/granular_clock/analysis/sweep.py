@@ -2,9 +2,8 @@
 
 [`run_sweep`][granular_clock.analysis.sweep.run_sweep] runs one event-driven simulation per point (a
 parameter value and a seed), each into its own file of ``out_dir``, through the
-``concurrent.futures`` interface: local processes by default
-(``ProcessPoolExecutor``), or a Dask cluster when given
-the scheduler's address.  Each worker simulates, analyses the run with
+``concurrent.futures`` interface: local processes by default (``ProcessPoolExecutor``), or a Dask
+cluster when given the scheduler's address. Each worker simulates, analyses the run with
 [`analyze_signal`][granular_clock.analysis.summary.analyze_signal] and returns one row of
 the sweep's table::
 
@@ -22,8 +21,7 @@ are started.  A different sweep in the same folder is refused.  See
 
 [`one_component_sweep`][granular_clock.analysis.sweep.one_component_sweep] is the one-component
 Maxwell demon (paper, section 2): a single species, swept in ``gamma``, whose asymmetry
-``|n - 1/2|`` is the
-order parameter of the Eggers pitchfork.
+``|n - 1/2|`` is the order parameter of the Eggers pitchfork.
 """
 
 from __future__ import annotations
@@ -197,9 +195,7 @@ class SweepResult:
     def plot(self, ax=None, **kwargs: Any):
         """Bifurcation diagram: oscillation amplitude and ``A_asym`` against the parameter.
 
-        See
-        [`plot_bifurcation`][granular_clock.plots.sweep.plot_bifurcation];
-        returns the axes.
+        See [`plot_bifurcation`][granular_clock.plots.sweep.plot_bifurcation]; returns the axes.
         """
         from granular_clock.plots.sweep import plot_bifurcation
 
@@ -358,10 +354,9 @@ def run_point(task: Mapping[str, Any]) -> dict[str, Any]:
     ----------
     task : mapping
         ``config`` (dict of the point's
-        [`SimulationConfig`][granular_clock.config.SimulationConfig]), ``path`` (its
-        run file), ``parameter``, ``value``, ``seed``, ``analyze_kwargs``.
-        Plain data only, so that it pickles to any worker; the run file's folder
-        must be visible from the worker.
+        [`SimulationConfig`][granular_clock.config.SimulationConfig]), ``path`` (its run file),
+        ``parameter``, ``value``, ``seed``, ``analyze_kwargs``. Plain data only, so that it pickles
+        to any worker; the run file's folder must be visible from the worker.
 
     Returns
     -------

@@ -85,10 +85,9 @@ def clock_signal(
 
     ``n = 1/2 + a0 sin(phi)``, ``m = 1/2 - a1 sin(phi - 2 pi lag_cycles)``: the big
     discs move against the small ones, ``lag_cycles`` of a period late (so the
-    antiphase lag of [`phase_lag`][granular_clock.analysis.phase.phase_lag] is
-    ``lag_cycles``).  With ``transient > 0`` the signal starts at the paper's
-    Fig. 1a state ``(1, 0)`` and relaxes onto the oscillation as
-    ``exp(-t / transient)``.
+    antiphase lag of [`phase_lag`][granular_clock.analysis.phase.phase_lag] is ``lag_cycles``). With
+    ``transient > 0`` the signal starts at the paper's Fig. 1a state ``(1, 0)`` and relaxes onto the
+    oscillation as ``exp(-t / transient)``.
 
     Returns
     -------
@@ -196,8 +195,8 @@ def model_crossings(
     Returns a dict with ``t`` [k], ``occupancy`` and ``compartment_height``
     [k, 2, 2] (heights with ``(h_big - h_small) / (h_big + h_small) = s`` plus a
     Gaussian error of ``sigma_noise``: see
-    [`granular_clock.analysis.fluxes`][granular_clock.analysis.fluxes]),
-    ``crossings`` (``t, disc, species, from, to``; ``disc`` is -1) and ``totals``.
+    [`granular_clock.analysis.fluxes`][granular_clock.analysis.fluxes]), ``crossings`` (``t, disc,
+    species, from, to``; ``disc`` is -1) and ``totals``.
     """
     import math
 

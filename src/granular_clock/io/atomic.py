@@ -4,8 +4,8 @@ A reader (or a crash at any instant, including ``SIGKILL``) sees either the old
 complete file or the new complete file, never a half-written one: the new
 content goes to ``.<name>.tmp-<pid>`` in the same folder (same file system, so
 the rename is atomic), is flushed to disk with ``fsync``, and only then replaces
-the target with ``os.replace``.  The folder is fsynced too, so the rename
-itself survives a power cut.
+the target with ``os.replace``. The folder is fsynced too, so the rename itself survives a power
+cut.
 
 A ``SIGKILL`` while the temporary file is being written leaves that temporary
 file behind (nothing can clean up after ``SIGKILL``); the target is untouched.

@@ -1,8 +1,8 @@
 """Sub-commands ``granular-clock info`` and ``granular-clock export``.
 
 Both call the public functions of ``granular_clock.io``; bad files raise
-[`FileFormatError`][granular_clock.errors.FileFormatError], which the command line prints as
-one line with exit status 2.
+[`FileFormatError`][granular_clock.errors.FileFormatError], which the command line prints as one
+line with exit status 2.
 """
 
 from __future__ import annotations

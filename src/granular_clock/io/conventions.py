@@ -2,16 +2,14 @@
 [`stamp_conventions`][granular_clock.io.conventions.stamp_conventions].
 
 Both writers of run files ([`granular_clock.io.write_run`][granular_clock.io.runfile.write_run] and
-``granular_clock.io.appender.RunAppender``) build ``t`` as the dimension of
-``/timeseries`` and ``/snapshots`` and call
-[`stamp_conventions`][granular_clock.io.conventions.stamp_conventions] on the open
-``h5py.File`` once its groups are written (the appender before the file
-goes into SWMR mode, so nothing is added while it is appended to).  The function
-only adds or rewrites attributes, plus the two per-disc tables of the snapshots
-(and, on a file of the layout before the conventions, makes ``t`` the
-dimension), so it can be called again on a file already stamped and leaves the
-data untouched.  What it stamps, for the readers of the CF conventions (xarray,
-cf_xarray, pint-xarray, netCDF-C through netCDF4):
+``granular_clock.io.appender.RunAppender``) build ``t`` as the dimension of ``/timeseries`` and
+``/snapshots`` and call [`stamp_conventions`][granular_clock.io.conventions.stamp_conventions] on
+the open ``h5py.File`` once its groups are written (the appender before the file goes into SWMR
+mode, so nothing is added while it is appended to). The function only adds or rewrites attributes,
+plus the two per-disc tables of the snapshots (and, on a file of the layout before the conventions,
+makes ``t`` the dimension), so it can be called again on a file already stamped and leaves the data
+untouched. What it stamps, for the readers of the CF conventions (xarray, cf_xarray, pint-xarray,
+netCDF-C through netCDF4):
 
 - root: ``Conventions = "CF-1.10"``, ``title``, ``institution``, ``source``
   (``granular_clock <version>``), ``references`` (the paper); no boolean
@@ -19,19 +17,17 @@ cf_xarray, pint-xarray, netCDF-C through netCDF4):
   other boolean JSON ``true``/``false`` named in ``json_attrs`` (``read_run``
   reads every form).
 - every dataset of ``/timeseries``, ``/snapshots`` and ``/final``: ``long_name``
-  (from its ``description``), ``units = "1"`` (a number in the reduced units:
-  udunits, cf_xarray's pint registry and any other read it right) and
-  ``reduced_units``, the reduced unit in pint's syntax, which
-  ``granular_clock.units.ureg`` parses (``sqrt(sigma1/g)`` becomes
-  ``(sigma1/g)**0.5``, ``m g sigma1`` becomes ``m*g*sigma1``; the table is
-  ``UNITS``) and [`granular_clock.units.quantify`][granular_clock.units.quantify] reads.
+  (from its ``description``), ``units = "1"`` (a number in the reduced units: udunits, cf_xarray's
+  pint registry and any other read it right) and ``reduced_units``, the reduced unit in pint's
+  syntax, which ``granular_clock.units.ureg`` parses (``sqrt(sigma1/g)`` becomes
+  ``(sigma1/g)**0.5``, ``m g sigma1`` becomes ``m*g*sigma1``; the table is ``UNITS``) and
+  [`granular_clock.units.quantify`][granular_clock.units.quantify] reads.
 - the time ``t`` of ``/timeseries`` and ``/snapshots``: ``axis = "T"`` (no
-  ``standard_name = "time"``, which CF gives time units only; stamping a file of
-  an earlier version removes it), and the dimension of its group (a netCDF
-  coordinate variable, so xarray makes it an index: ``ds.sel(t=...)``,
-  ``ds.cf.sel(T=...)``).  Files of the layout before the conventions had the
-  value-less dimensions ``sample`` and ``frame`` instead; with
-  ``index_time=True`` (the default) stamping such a file replaces them by ``t``.
+  ``standard_name = "time"``, which CF gives time units only; stamping a file of an earlier version
+  removes it), and the dimension of its group (a netCDF coordinate variable, so xarray makes it an
+  index: ``ds.sel(t=...)``, ``ds.cf.sel(T=...)``). Files of the layout before the conventions had
+  the value-less dimensions ``sample`` and ``frame`` instead; with ``index_time=True`` (the default)
+  stamping such a file replaces them by ``t``.
 - ``/changes`` (append-only files) on a named dimension ``change``.
 - species as CF flags: ``/final/species`` gets ``flag_values`` (``0 .. S-1``)
   and ``flag_meanings`` (the species names, whitespace replaced by ``_``), and
@@ -42,8 +38,7 @@ cf_xarray, pint-xarray, netCDF-C through netCDF4):
   only ``t`` and the ``[t, disc]`` fields, and the readers read only those as
   rows.
 
-Reduced units: ``UNITS``; lengths in ``sigma1``, masses in ``m``, times in
-``(sigma1/g)**0.5``.
+Reduced units: ``UNITS``; lengths in ``sigma1``, masses in ``m``, times in ``(sigma1/g)**0.5``.
 """
 
 from __future__ import annotations
@@ -122,18 +117,16 @@ def flag_meanings(names: list[str]) -> str:
 
 def cf_attrs(name: str, attrs: Mapping[str, Any]) -> dict[str, Any]:
     """The CF attributes of variable ``name`` with attributes ``attrs``:
-    ``long_name`` (from ``description``), ``units = "1"`` with the reduced unit in
-    ``reduced_units`` (pint syntax, ``granular_clock.units.ureg``) and, for
-    ``t``, ``axis = "T"``.
+    ``long_name`` (from ``description``), ``units = "1"`` with the reduced unit in ``reduced_units``
+    (pint syntax, ``granular_clock.units.ureg``) and, for ``t``, ``axis = "T"``.
 
-    Every quantity of a run is a number in the reduced units (lengths in
-    ``sigma1``, times in ``sqrt(sigma1/g)``, ...), a pure number for CF: its
-    ``units`` say ``1``, which udunits (cf_units) and every pint registry read
-    right, where ``sigma1`` is unknown to udunits and ``m*g*sigma1`` is metre x
-    gram x Stefan-Boltzmann to cf_xarray's registry.  ``t`` therefore has no
-    ``standard_name = "time"`` (CF asks time units of it); ``axis = "T"`` makes it
-    the time axis.  The reduced unit is read from ``reduced_units`` (or, in files
-    stamped before it, from ``units``).
+    Every quantity of a run is a number in the reduced units (lengths in ``sigma1``, times in
+    ``sqrt(sigma1/g)``, ...), a pure number for CF: its ``units`` say ``1``, which udunits
+    (cf_units) and every pint registry read right, where ``sigma1`` is unknown to udunits and
+    ``m*g*sigma1`` is metre x gram x Stefan-Boltzmann to cf_xarray's registry. ``t`` therefore has
+    no ``standard_name = "time"`` (CF asks time units of it); ``axis = "T"`` makes it the time axis.
+    The reduced unit is read from ``reduced_units`` (or, in files stamped before it, from
+    ``units``).
 
     Raises
     ------

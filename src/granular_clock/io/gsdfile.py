@@ -9,9 +9,9 @@ One frame per snapshot (or the final state if the run has no snapshots), in the
   coordinates.  The box is not periodic (the run has walls), which the schema
   cannot say; freud's neighbour queries need a periodic box, so give freud a
   box twice as large, ``freud.box.Box(2 * W, 2 * H, is2D=True)``: periodic images
-  are then at least ``W`` away.  A g(r) from freud's ``RDF`` in that box must then
-  be multiplied by ``W H / (2W 2H) = 1/4`` (freud divides by the density of the
-  box it is given; ``docs/files.md`` shows how).
+  are then at least ``W`` away. A g(r) from freud's ``RDF`` in that box must then be multiplied by
+  ``W H / (2W 2H) = 1/4`` (freud divides by the density of the box it is given; ``docs/files.md``
+  shows how).
 - ``particles/types`` = the species names, ``typeid`` the species of each disc,
   ``diameter``, ``mass``, ``velocity`` (``(vx, vy, 0)``); positions and velocities
   are float32 as the schema has them (a relative rounding of about 6e-8).

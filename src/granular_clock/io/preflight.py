@@ -2,8 +2,8 @@
 
 Every command that writes a file calls [`check_output`][granular_clock.io.preflight.check_output]
 first, so that a problem with the output (a missing or read-only folder, a name too long for the
-file system, a file that would be overwritten) is one clear line and exit
-status 2 before the first collision, never a traceback at the first checkpoint.
+file system, a file that would be overwritten) is one clear line and exit status 2 before the first
+collision, never a traceback at the first checkpoint.
 
 [`OutputLock`][granular_clock.io.preflight.OutputLock] is the lock a writer holds on a run file for
 its whole life: a second process writing the same file is refused (see ``docs/files.md``).
@@ -147,12 +147,11 @@ def lock_path(path: str | Path) -> Path:
 class OutputLock:
     """An exclusive lock on a run file, held while a process writes it.
 
-    The lock is the ``filelock`` lock (``flock`` on Unix, ``msvcrt.locking`` on
-    Windows) of the sibling ``.<name>.lock`` (the run file itself is replaced at
-    every checkpoint, so it cannot carry the lock).  The lock file holds the
-    writer's process id and is removed on release; a writer killed with
-    ``SIGKILL`` leaves it behind, unlocked (the system drops the lock), and the
-    next writer takes it over.
+    The lock is the ``filelock`` lock (``flock`` on Unix, ``msvcrt.locking`` on Windows) of the
+    sibling ``.<name>.lock`` (the run file itself is replaced at every checkpoint, so it cannot
+    carry the lock). The lock file holds the writer's process id and is removed on release; a writer
+    killed with ``SIGKILL`` leaves it behind, unlocked (the system drops the lock), and the next
+    writer takes it over.
 
     Raises
     ------

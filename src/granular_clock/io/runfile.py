@@ -20,16 +20,15 @@ The layout is documented in ``docs/files.md``; in short::
 
 Dimensions are HDF5 dimension scales in the netCDF-4 convention, and the file
 carries the CF conventions ([`granular_clock.io.conventions`][granular_clock.io.conventions]), so
-``xarray.open_dataset(path, group="timeseries")`` gives named dimensions with
-``t`` as the index (cf_xarray's T axis), ``species``, ``side``, ``kind``, and
-units that ``granular_clock.units.ureg`` parses.  (Files written before
-the conventions have a value-less ``sample`` and ``frame`` dimension instead of
-``t``; every reader here reads both.)  The first axis of the layouts below,
-named ``sample``, is the dimension ``t`` in the file.
+``xarray.open_dataset(path, group="timeseries")`` gives named dimensions with ``t`` as the index
+(cf_xarray's T axis), ``species``, ``side``, ``kind``, and units that ``granular_clock.units.ureg``
+parses. (Files written before the conventions have a value-less ``sample`` and ``frame`` dimension
+instead of ``t``; every reader here reads both.) The first axis of the layouts below, named
+``sample``, is the dimension ``t`` in the file.
 
 Every write goes through
-[`granular_clock.io.atomic.atomic_write`][granular_clock.io.atomic.atomic_write]: a crash at
-any instant leaves the previous complete file or the new complete file.
+[`granular_clock.io.atomic.atomic_write`][granular_clock.io.atomic.atomic_write]: a crash at any
+instant leaves the previous complete file or the new complete file.
 
 Units: lengths in ``sigma1``, masses in ``m``, times in ``sqrt(sigma1/g)``,
 energies (and temperatures) in ``m g sigma1``.
@@ -187,8 +186,7 @@ class RunData:
         ``t`` [k], ``x``, ``y``, ``vx``, ``vy`` [k, N] float64, or ``None``
         (a [`LazySnapshots`][granular_clock.io.runfile.LazySnapshots] with
         ``read_run(..., load_snapshots=False)``). The per-disc ``species`` and ``diameter`` of the
-        file's snapshots are
-        ``final["species"]`` and ``final["diameter"]``.
+        file's snapshots are ``final["species"]`` and ``final["diameter"]``.
     final : dict
         ``x``, ``y``, ``vx``, ``vy``, ``diameter``, ``mass`` [N] float64,
         ``species`` [N] int32 and ``t`` (0-d float64, time of that state).
@@ -904,12 +902,10 @@ def open_timeseries(path: str | Path) -> xarray.Dataset:
     Dimensions: ``t`` (the sample times, an index: ``ds.sel(t=...)``),
     ``species`` (coordinate: species names), ``side`` (coordinate ``["L",
     "R"]``), ``compartment`` and ``kind`` (event kind names).  Every variable
-    has the CF attributes ``units`` (pint syntax, ``granular_clock.units.ureg``)
-    and ``long_name``, ``t`` also ``axis = "T"``, for files written before the
-    CF conventions too (their ``sample`` dimension becomes ``t``).  The root
-    attributes of the file (format, package version, config JSON, ``complete``
-    as 0/1, ...) are the dataset's attributes.  The data is loaded and the file
-    closed.
+    has the CF attributes ``units`` (pint syntax, ``granular_clock.units.ureg``) and ``long_name``,
+    ``t`` also ``axis = "T"``, for files written before the CF conventions too (their ``sample``
+    dimension becomes ``t``). The root attributes of the file (format, package version, config JSON,
+    ``complete`` as 0/1, ...) are the dataset's attributes. The data is loaded and the file closed.
 
     Parameters
     ----------

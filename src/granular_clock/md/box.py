@@ -4,17 +4,15 @@ The box is ``[0, W] x [0, H]``, gravity ``g`` along -y.  Its partitions are a ta
 of vertical segments of zero thickness (``x, bottom, top``), read from the float
 parameter vector ``fp`` (layout in ``granular_clock.md.layout``, built by
 [`granular_clock.md.geometry`][granular_clock.md.geometry]): a new layout needs no new kernel code.
-The faces of a segment are flat walls valid while the disc's centre is between its
-ends; the ends inside the box are corners
-([`walls.corner_event`][granular_clock.md.walls.corner_event]), handled
-by the engine.  The floor is fixed at ``y = 0`` or, vibrating, a plate at
-``a sin(w t)`` ([`granular_clock.md.floor`][granular_clock.md.floor]).
+The faces of a segment are flat walls valid while the disc's centre is between its ends; the ends
+inside the box are corners ([`walls.corner_event`][granular_clock.md.walls.corner_event]), handled
+by the engine. The floor is fixed at ``y = 0`` or, vibrating, a plate at ``a sin(w t)``
+([`granular_clock.md.floor`][granular_clock.md.floor]).
 
 With one segment ``x = W/2`` from the floor to ``wall_h`` and a fixed floor,
 [`box_wall_event`][granular_clock.md.box.box_wall_event] does the very operations of
 [`granular_clock.md.walls.flat_wall_event`][granular_clock.md.walls.flat_wall_event] (the paper's
-box), so the trajectories of the default system are bit for bit those of the one-partition
-engine.
+box), so the trajectories of the default system are bit for bit those of the one-partition engine.
 """
 
 from __future__ import annotations

@@ -3,11 +3,11 @@ signs (in a gas a velocity points either way): a mispredicted jump costs more th
 computing both sides.
 
 LLVM turns plain ``a if c else b`` into jumps whenever it sees fit, and splits a
-jump on ``p & q`` into one jump per test.  [`select`][granular_clock.md.branchless.select] is one
+jump on ``p & q`` into one jump per test. [`select`][granular_clock.md.branchless.select] is one
 LLVM ``select`` marked unpredictable (kept as a conditional move or a masked move), and
 [`opaque`][granular_clock.md.branchless.opaque] an integer the optimiser cannot see through (an
-empty inline ``asm``), so that a jump on it stays a single jump on the combined test.  Both are
-plain Python functions too, for the kernels' ``py_func`` (tests).
+empty inline ``asm``), so that a jump on it stays a single jump on the combined test. Both are plain
+Python functions too, for the kernels' ``py_func`` (tests).
 """
 
 from __future__ import annotations

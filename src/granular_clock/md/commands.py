@@ -246,8 +246,8 @@ def resume_config(args: argparse.Namespace, saved, source: Path):
 
 class TerminalProgress(ProgressBar):
     """The terminal's bar:
-    [`granular_clock.progress.ProgressBar`][granular_clock.progress.ProgressBar] (``tqdm.auto``,
-    so the text bar on a terminal).
+    [`granular_clock.progress.ProgressBar`][granular_clock.progress.ProgressBar] (``tqdm.auto``, so
+    the text bar on a terminal).
 
     A resumed run's bar starts at the saved state (tqdm's ``initial``), so its
     rate and ETA count this session's work only.
@@ -259,12 +259,11 @@ class LogProgress:
     stderr is a file): simulated time, collisions, collisions/s and ETA of this
     session.
 
-    The rate and the ETA are measured from the end of the first call into the
-    compiled loop (which compiles the kernels, or loads them from numba's cache),
-    and the first line comes ``interval`` seconds after it, so no line counts the
-    compilation.  Each line shows the run's bounds: ``t = 12.5 / 200`` for a
-    duration, ``1,234 / 10,000 collisions`` for a collision count (both when the
-    run has both).
+    The rate and the ETA are measured from the end of the first call into the compiled loop (which
+    compiles the kernels, or loads them from numba's cache), and the first line comes ``interval``
+    seconds after it, so no line counts the compilation. Each line shows the run's bounds:
+    ``t = 12.5 / 200`` for a duration, ``1,234 / 10,000 collisions`` for a collision count (both
+    when the run has both).
     """
 
     def __init__(self, config, interval: float, start_time: float = 0.0,

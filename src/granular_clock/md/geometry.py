@@ -1,8 +1,8 @@
 """The box as data: the tables the compiled loop reads, built once in Python.
 
-The partitions of a [`SimulationConfig`][granular_clock.config.SimulationConfig]
-(``config.layout``: segments ``x, bottom, top``) become two tables appended to the
-engine's float parameters ``fp`` (layout in ``granular_clock.md.layout``):
+The partitions of a [`SimulationConfig`][granular_clock.config.SimulationConfig] (``config.layout``:
+segments ``x, bottom, top``) become two tables appended to the engine's float parameters ``fp``
+(layout in ``granular_clock.md.layout``):
 
 - segments ``[n, 3]``, sorted by ``x`` then ``bottom``, an end on the floor stored
   as ``-inf`` and one on the ceiling as ``+inf`` (the face then reaches as far as
@@ -11,8 +11,8 @@ engine's float parameters ``fp`` (layout in ``granular_clock.md.layout``):
   segments (bottom before top), hence sorted by ``x``;
 - columns ``[nx, 6]`` ([`column_table`][granular_clock.md.geometry.column_table]): for each column
   of the base grid, the range of corners a disc there can reach before it leaves the column, and
-  where the face scans start, so that the work of one event does not grow with
-  the number of segments.
+  where the face scans start, so that the work of one event does not grow with the number of
+  segments.
 
 The compartments are the regions between consecutive distinct partition
 positions (``config.boundaries``); a disc belongs to the compartment its centre's

@@ -57,8 +57,8 @@ def place_discs(
     rng : numpy Generator
     segments : ndarray [n, 3], optional
         Partition segments ``(x, bottom, top)``
-        ([`granular_clock.md.geometry`][granular_clock.md.geometry])
-        that discs never overlap, instead of the one given by ``wall_h``.
+        ([`granular_clock.md.geometry`][granular_clock.md.geometry]) that discs never overlap,
+        instead of the one given by ``wall_h``.
 
     Returns
     -------

@@ -23,8 +23,8 @@ EV_PCOUNT, CX, CY, PAIR_PARTNER, PAIR_PCOUNT, WALL_CODE`` (int32)
 A disc whose event is processed is thus two adjacent cache lines, and a
 candidate of a neighbour scan one (they count for large systems, whose state
 does not fit in cache).  Masses are the species' (``fp``, see
-``granular_clock.md.engine``).  Counters are 32-bit and wrap: they are only
-compared for equality, and an event goes stale after one change.
+``granular_clock.md.engine``). Counters are 32-bit and wrap: they are only compared for equality,
+and an event goes stale after one change.
 
 Saved states (checkpoints) keep the unpacked tables ``fdisc`` float64 ``[N, NF]``
 (columns [`FDISC_NAMES`][granular_clock.md.layout.FDISC_NAMES], the masses included) and ``idisc``

@@ -1,9 +1,9 @@
 """What a run does besides the engine: operations attached to triggers.
 
 In the manner of HOOMD-blue's writers and updaters, a
-[`granular_clock.md.run.Run`][granular_clock.md.run.Run]
-is a [`Simulation`][granular_clock.md.simulation.Simulation] plus a list of operations,
-each with a [trigger][granular_clock.md.triggers]:
+[`granular_clock.md.run.Run`][granular_clock.md.run.Run] is a
+[`Simulation`][granular_clock.md.simulation.Simulation] plus a list of operations, each with a
+[trigger][granular_clock.md.triggers]:
 
 - [`Sampler`][granular_clock.md.operations.Sampler]: the time series, one row of every
   [`Observable`][granular_clock.md.operations.Observable] per firing;
@@ -18,9 +18,9 @@ each with a [trigger][granular_clock.md.triggers]:
   [`granular_clock.md.run.Run.record_change`][granular_clock.md.run.Run.record_change]).
 
 Observables are declared once
-([`builtin_observables`][granular_clock.md.operations.builtin_observables]); the sampler, the
-run file's writer and its readers iterate over the declarations, so an
-observable a user adds from Python (``run.add_observable(...)``) is sampled,
+([`builtin_observables`][granular_clock.md.operations.builtin_observables]); the sampler, the run
+file's writer and its readers iterate over the declarations, so an observable a user adds from
+Python (``run.add_observable(...)``) is sampled,
 written and read back like the built-in ones without touching the engine::
 
     run = Run(SimulationConfig(gamma=0.58, duration=200.0), out="run.h5")
@@ -64,9 +64,8 @@ class Observable:
         Dataset name in ``/timeseries`` and key of ``RunResult.timeseries``.
     fn : callable
         ``fn(sim, observed) -> number or array``: ``sim`` the
-        [`Simulation`][granular_clock.md.simulation.Simulation] at the sample time,
-        ``observed`` what ``sim.observe()`` gave for this sample (computed once
-        per sample for all observables).
+        [`Simulation`][granular_clock.md.simulation.Simulation] at the sample time, ``observed``
+        what ``sim.observe()`` gave for this sample (computed once per sample for all observables).
     dims : tuple of str
         Names of the axes after the sample axis: ``species``, ``compartment``,
         ``side``, ``kind``, or names of the observable's own axes (their sizes

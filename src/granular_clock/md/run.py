@@ -10,8 +10,8 @@ progress, interruption and resume.
 Observables are sampled on the uniform grid ``t_k = k * sample_interval``
 (``t_0 = 0`` is the initial state).  Sampling never changes the trajectory
 (flights are lazy), and a checkpoint holds all of the engine's state (in its saved
-form, ``granular_clock.md.state``), so a run stopped and resumed gives exactly
-the trajectory of the uninterrupted run.
+form, ``granular_clock.md.state``), so a run stopped and resumed gives exactly the trajectory of the
+uninterrupted run.
 """
 
 from __future__ import annotations
@@ -110,8 +110,7 @@ class RunResult:
         ``units`` and ``description`` of each observable added from Python
         ([`Run.add_observable`][granular_clock.md.run.Run.add_observable]), by name: what its
         dataset in the run file carries, and what
-        [`to_xarray`][granular_clock.md.run.RunResult.to_xarray] puts on its
-        variable.
+        [`to_xarray`][granular_clock.md.run.RunResult.to_xarray] puts on its variable.
     """
 
     config: SimulationConfig
@@ -146,9 +145,9 @@ class RunResult:
         """The time series as an ``xarray.Dataset``, as
         [`granular_clock.io.open_timeseries`][granular_clock.io.runfile.open_timeseries] gives them
         from the run file: dimension ``t`` (an index coordinate, the T axis for cf_xarray),
-        ``species``, ``side``, ``compartment`` and ``kind``; CF ``units`` (pint
-        syntax, ``granular_clock.units.ureg``) and ``long_name`` on every
-        variable of the layout; the other series with their own axes
+        ``species``, ``side``, ``compartment`` and ``kind``; CF ``units`` (pint syntax,
+        ``granular_clock.units.ureg``) and ``long_name`` on every variable of the layout; the other
+        series with their own axes
         ``<name>_dim<k>``."""
         import xarray as xr
 
@@ -274,8 +273,8 @@ def physical_memory() -> int:
 
 def memory_budget(config: SimulationConfig) -> tuple[int, int]:
     """``(samples, snapshots)`` a run may keep in memory: together at most
-    ``MEMORY_FRACTION`` of this machine's memory (estimated with
-    ``SAMPLE_BYTES`` and ``SNAPSHOT_DISC_BYTES``; unbounded if the
+    ``MEMORY_FRACTION`` of this machine's memory (estimated with ``SAMPLE_BYTES`` and
+    ``SNAPSHOT_DISC_BYTES``; unbounded if the
     memory is unknown).  The snapshots get the share their interval asks for."""
     limit = physical_memory() * MEMORY_FRACTION
     if not limit:
@@ -344,8 +343,7 @@ class Run:
     """A simulation plus the operations attached to it (the run's whole life).
 
     [`simulate`][granular_clock.md.run.simulate] builds one with the operations every run has — a
-    [`Sampler`][granular_clock.md.operations.Sampler] on
-    ``Periodic(config.sample_interval)``, a
+    [`Sampler`][granular_clock.md.operations.Sampler] on ``Periodic(config.sample_interval)``, a
     [`SnapshotWriter`][granular_clock.md.operations.SnapshotWriter] on
     ``Periodic(config.snapshot_interval)`` if set, a
     [`Checkpointer`][granular_clock.md.operations.Checkpointer] on
@@ -358,9 +356,9 @@ class Run:
         run.add(Action(my_function, EveryCollisions(1_000_000)))
         result = run.run()
 
-    The parameters are those of [`simulate`][granular_clock.md.run.simulate].  The output is checked
-    when the run is made; the file is locked, created (or, on resume, rebuilt from
-    the source's committed prefix) when [`run`][granular_clock.md.run] starts.
+    The parameters are those of [`simulate`][granular_clock.md.run.simulate]. The output is checked
+    when the run is made; the file is locked, created (or, on resume, rebuilt from the source's
+    committed prefix) when [`run`][granular_clock.md.run] starts.
 
     Attributes
     ----------
@@ -814,11 +812,10 @@ def simulate(
     output is checked before the first collision (folder, name, permission,
     [`granular_clock.io.preflight.check_output`][granular_clock.io.preflight.check_output]), the run
     file is locked for the whole run (a second writer is refused), samples and snapshots are
-    appended to it at every checkpoint (``granular_clock.io.appender``: a
-    checkpoint's cost does not grow with the run, and a kill at any moment
-    leaves a readable file holding everything up to the last checkpoint), and
-    every writer adds an entry to its ``history`` (package version and command
-    line).  The run is a [`Run`][granular_clock.md.run.Run]; pass ``operations`` to attach more.
+    appended to it at every checkpoint (``granular_clock.io.appender``: a checkpoint's cost does not
+    grow with the run, and a kill at any moment leaves a readable file holding everything up to the
+    last checkpoint), and every writer adds an entry to its ``history`` (package version and command
+    line). The run is a [`Run`][granular_clock.md.run.Run]; pass ``operations`` to attach more.
 
     Parameters
     ----------
@@ -881,8 +878,7 @@ def file_state(path: Path, config: SimulationConfig) -> str:
 
     A torn or unreadable file (the first write of a killed run) counts as
     missing; a file of another configuration is refused
-    ([`UserInputError`][granular_clock.errors.UserInputError]),
-    never overwritten.
+    ([`UserInputError`][granular_clock.errors.UserInputError]), never overwritten.
     """
     if not path.exists():
         return "missing"
@@ -931,7 +927,7 @@ def run_or_read(
 
     A complete file of this configuration is read back, one with only a
     checkpoint is resumed, a missing (or torn) one is started; a file of another
-    configuration is refused.  Runs go through [`simulate`][granular_clock.md.run.simulate], so they
+    configuration is refused. Runs go through [`simulate`][granular_clock.md.run.simulate], so they
     have its preflight, lock, history and signal handling.
 
     Returns

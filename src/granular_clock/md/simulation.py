@@ -224,8 +224,8 @@ class Simulation:
 
         Cells, events and the queue are rebuilt; collision counters, TC clocks and
         event counts start afresh; the random stream is kept unless ``rng`` (a
-        uint64[4] state of ``granular_clock.md.rng``) is given.  The caller is
-        responsible for a valid (non-overlapping, inside the box) configuration.
+        uint64[4] state of ``granular_clock.md.rng``) is given. The caller is responsible for a
+        valid (non-overlapping, inside the box) configuration.
         """
         state = empty_state(self.n, int(self.levels["n_cells"]))
         state["rng"][:] = self.state["rng"] if rng is None else rng
@@ -327,10 +327,9 @@ class Simulation:
         disc--disc collisions in total, or ``max_events`` more events of any kind,
         whichever comes first.
 
-        Returns ``STOPPED_BY_TIME`` (0), ``STOPPED_BY_COLLISIONS`` (1) or
-        ``STOPPED_BY_EVENTS`` (2; the clock is then at the last event, before
-        ``t_stop``).  The event budget bounds the wall time of the call whatever
-        the dynamics, so a caller serves signals and progress in time.
+        Returns ``STOPPED_BY_TIME`` (0), ``STOPPED_BY_COLLISIONS`` (1) or ``STOPPED_BY_EVENTS`` (2;
+        the clock is then at the last event, before ``t_stop``). The event budget bounds the wall
+        time of the call whatever the dynamics, so a caller serves signals and progress in time.
         """
         if t_stop < self.time:
             raise ValueError(f"t_stop must be >= the current time {self.time}, got {t_stop}")

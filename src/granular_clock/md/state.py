@@ -5,8 +5,7 @@ Dynamic arrays, in their saved form (checkpoints; the engine goes on bit for bit
 from them):
 
 - ``fdisc`` float64 ``[N, NF]`` and ``idisc`` int64 ``[N, NI]``: per-disc data,
-  columns named in ``granular_clock.md.layout`` (``FDISC_NAMES``,
-  ``IDISC_NAMES``);
+  columns named in ``granular_clock.md.layout`` (``FDISC_NAMES``, ``IDISC_NAMES``);
 - ``heads`` int64 ``[n_cells]``: first disc of each level cell;
 - ``tree`` int64 and ``tree_t`` float64 ``[B + L]``: the event queue
   ([`granular_clock.md.queue`][granular_clock.md.queue]);
@@ -14,15 +13,14 @@ from them):
   event counters ([`granular_clock.md.engine.EVENT_KINDS`][granular_clock.md.engine.EVENT_KINDS]);
   ``clock`` float64 ``[1]``: current time.
 
-In memory the per-disc data are packed instead (``granular_clock.md.layout``):
-the running state's ``fdisc`` and ``idisc`` are float64 and int32 views of one
-cache-aligned buffer (masses are the species', counters 32-bit), and ``tree``
-and ``tree_t`` strided views of one buffer of (time, disc) pairs
-([`interleaved_tree`][granular_clock.md.state.interleaved_tree]).
+In memory the per-disc data are packed instead (``granular_clock.md.layout``): the running state's
+``fdisc`` and ``idisc`` are float64 and int32 views of one cache-aligned buffer (masses are the
+species', counters 32-bit), and ``tree`` and ``tree_t`` strided views of one buffer of (time, disc)
+pairs ([`interleaved_tree`][granular_clock.md.state.interleaved_tree]).
 [`saved_state`][granular_clock.md.state.saved_state] and
-[`running_state`][granular_clock.md.state.running_state]
-convert between the two forms; [`check_cell_lists`][granular_clock.md.state.check_cell_lists] checks
-a saved state's links before the engine follows them.
+[`running_state`][granular_clock.md.state.running_state] convert between the two forms;
+[`check_cell_lists`][granular_clock.md.state.check_cell_lists] checks a saved state's links before
+the engine follows them.
 """
 
 from __future__ import annotations

@@ -2,16 +2,14 @@
 collisions, every ``s`` wall seconds, or after every call into the compiled loop.
 
 A trigger is asked two things by the run loop
-([`granular_clock.md.run.Run`][granular_clock.md.run.Run]):
-where the engine must stop so that it can fire exactly
-([`Trigger.next_time`][granular_clock.md.triggers.Trigger.next_time]
-in simulated time, [`Trigger.next_collisions`][granular_clock.md.triggers.Trigger.next_collisions]
-in collisions), and, after each call into the engine, whether it fires now
-([`Trigger.due`][granular_clock.md.triggers.Trigger.due]).  Simulated-time
-triggers fire on the exact grid ``t_k = phase + k dt`` (the engine stops there: its
-flights are lazy, so stopping does not change the trajectory); collision triggers
-at exactly every ``k``-th collision; wall-clock triggers at the first return from
-the engine after ``s`` seconds (the engine returns at least every ~0.1 s).
+([`granular_clock.md.run.Run`][granular_clock.md.run.Run]): where the engine must stop so that it
+can fire exactly ([`Trigger.next_time`][granular_clock.md.triggers.Trigger.next_time] in simulated
+time, [`Trigger.next_collisions`][granular_clock.md.triggers.Trigger.next_collisions] in
+collisions), and, after each call into the engine, whether it fires now
+([`Trigger.due`][granular_clock.md.triggers.Trigger.due]). Simulated-time triggers fire on the exact
+grid ``t_k = phase + k dt`` (the engine stops there: its flights are lazy, so stopping does not
+change the trajectory); collision triggers at exactly every ``k``-th collision; wall-clock triggers
+at the first return from the engine after ``s`` seconds (the engine returns at least every ~0.1 s).
 
 The state of a simulated-time trigger (its next index) is saved in checkpoints,
 so a resumed run fires on the same grid.

@@ -1,27 +1,26 @@
 """``granular-clock warmup``: compile the engine into numba's cache ahead of a run.
 
-The kernels are ``@numba.njit(cache=True)``: the first run on a machine (or after
-an upgrade, or an edit of the sources) compiles them, about a minute, and later
-runs load them from numba's cache in a second or two.  This module
+The kernels are ``@numba.njit(cache=True)``: the first run on a machine (or after an upgrade, or an
+edit of the sources) compiles them, about a minute, and later runs load them from numba's cache in a
+second or two. This module
 
 - tells whether that cache is warm without compiling anything
   ([`engine_cache_is_warm`][granular_clock.md.warmup.engine_cache_is_warm]: the index file numba
-  keeps beside the machine
-  code of the event loop ``md/engine.py:run_events`` exists and was written for
-  the present source file),
+  keeps beside the machine code of the event loop ``md/engine.py:run_events`` exists and was written
+  for the present source file),
 - prints the one-line notice of a cold cache before a run compiles
   ([`notice_if_cold`][granular_clock.md.warmup.notice_if_cold], called by
   ``granular-clock simulate`` and ``sweep``),
 - gives the command line's default cache folder
   ([`default_cache_dir`][granular_clock.md.warmup.default_cache_dir]:
-  ``<venv>/numba-cache/<hash of the package's sources>``, the folder the Makefile
-  exports as ``NUMBA_CACHE_DIR``, so that ``make warmup``'s cache is the one a
-  plain ``granular-clock`` run uses; ``docs/install.md``),
+  ``<venv>/numba-cache/<hash of the package's sources>``, the folder the Makefile exports as
+  ``NUMBA_CACHE_DIR``, so that ``make warmup``'s cache is the one a plain ``granular-clock`` run
+  uses; ``docs/install.md``),
 - and registers ``granular-clock warmup``, which runs two tiny simulations (a
-  fixed floor and a vibrating one: the two specialisations of the compiled loop)
-  and a short integration of the model, deterministic and noisy, so that every
-  kernel a command calls is in the cache.  ``--check`` only says whether the
-  cache is warm (exit status 0) or cold (1), and where it is.
+  fixed floor and a vibrating one: the two specialisations of the compiled loop) and a short
+  integration of the model, deterministic and noisy, so that every kernel a command calls is in the
+  cache. ``--check`` only says whether the cache is warm (exit status 0) or cold (1), and where it
+  is.
 
 Importing this module loads neither numba nor numpy.
 """
@@ -64,8 +63,7 @@ def default_cache_dir() -> Path | None:
 
 def set_default_cache_dir() -> None:
     """Set ``NUMBA_CACHE_DIR`` to [`default_cache_dir`][granular_clock.md.warmup.default_cache_dir]
-    if it is unset and numba
-    is not imported yet (numba reads it once, at its import).  Called by the
+    if it is unset and numba is not imported yet (numba reads it once, at its import). Called by the
     command line only: importing the package sets nothing."""
     if "NUMBA_CACHE_DIR" in os.environ or "numba" in sys.modules:
         return
@@ -107,12 +105,12 @@ def notice_if_cold(stream: IO[str] | None = None) -> bool:
     return True
 
 
-#: Where :func:`announce` prints the notice (``None``: nowhere; set by :func:`announce_to`).
+#: Where ``announce`` prints the notice (``None``: nowhere; set by ``announce_to``).
 _announce_stream: IO[str] | None = None
 
 
 def announce_to(stream: IO[str] | None) -> None:
-    """Have the next call into the compiled engine print :data:`NOTICE` on ``stream``
+    """Have the next call into the compiled engine print ``NOTICE`` on ``stream``
     first if numba's cache is cold (once).  ``granular-clock simulate`` sets it to
     stderr; a library user sees nothing unless they set it."""
     global _announce_stream
@@ -120,8 +118,8 @@ def announce_to(stream: IO[str] | None) -> None:
 
 
 def announce() -> None:
-    """Called by :class:`granular_clock.md.simulation.Simulation` before it calls a
-    kernel: the notice of a cold cache, once, where :func:`announce_to` said (so it
+    """Called by ``granular_clock.md.simulation.Simulation`` before it calls a
+    kernel: the notice of a cold cache, once, where ``announce_to`` said (so it
     comes after every check that can refuse the run, right before compiling)."""
     global _announce_stream
     if _announce_stream is None:

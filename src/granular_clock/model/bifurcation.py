@@ -6,24 +6,23 @@
 - the local bifurcations (Hopf and pitchfork of the symmetric state; Hopf and
   saddle-node of the asymmetric branches, see [`.continuation`][granular_clock.model.continuation]);
 - the **cycle branches** by continuation ([`.model_cycles`][granular_clock.model.model_cycles]):
-  from the symmetric state's Hopf point (largest ``A``) and from the asymmetric pair's
-  Hopf points, stable and unstable, with periods and Floquet multipliers;
+  from the symmetric state's Hopf point (largest ``A``) and from the asymmetric pair's Hopf points,
+  stable and unstable, with periods and Floquet multipliers;
 - the **lower transition** where the stable cycle from the symmetric Hopf point
   ends, with its ``kind`` read off that branch
-  ([`.model_cycles.lower_end`][granular_clock.model.model_cycles.lower_end]:
-  ``fold`` at a fold of cycles, ``homoclinic`` if the period diverges first...);
+  ([`.model_cycles.lower_end`][granular_clock.model.model_cycles.lower_end]: ``fold`` at a fold of
+  cycles, ``homoclinic`` if the period diverges first...);
 - the stable limit cycle measured by integration on the ``A`` grid of the rows
   (each step starts on the previous cycle), a cross-check of the branch;
 - [`locate_lower_transition`][granular_clock.model.bifurcation.locate_lower_transition] (bisection
   by integration) and the period-law fits of
-  [`fit_period_law`][granular_clock.model.bifurcation.fit_period_law] remain available: a
-  fit of ``T = a + b ln(1/(A - A_c))`` (global, homoclinic-type: a cycle that comes
-  close to a saddle object spends ``(1/mu) ln(1/delta)`` near it, ``mu`` its
-  unstable rate) against ``T = a + b (A - A_c)^(-1/2)`` (saddle-node on the
-  invariant circle, SNIC) and ``T = T_c - b (A - A_c)^(1/2)`` (saddle-node of
-  cycles, "fold": finite period, a Floquet multiplier tending to +1).  These fits
-  do not decide the ``kind`` any more (they disagreed with the multipliers, issue
-  13); the diagram reports them for the stable cycles of the branch near its end.
+  [`fit_period_law`][granular_clock.model.bifurcation.fit_period_law] remain available: a fit of
+  ``T = a + b ln(1/(A - A_c))`` (global, homoclinic-type: a cycle that comes close to a saddle
+  object spends ``(1/mu) ln(1/delta)`` near it, ``mu`` its unstable rate) against
+  ``T = a + b (A - A_c)^(-1/2)`` (saddle-node on the invariant circle, SNIC) and
+  ``T = T_c - b (A - A_c)^(1/2)`` (saddle-node of cycles, "fold": finite period, a Floquet
+  multiplier tending to +1). These fits do not decide the ``kind`` any more (they disagreed with the
+  multipliers, issue 13); the diagram reports them for the stable cycles of the branch near its end.
 - rows of regimes on a grid of ``A``: which attractors coexist there.
 """
 
@@ -106,8 +105,7 @@ class LowerTransition:
     kind : str
         From the cycle branch
         ([`.model_cycles.lower_end`][granular_clock.model.model_cycles.lower_end]): ``"fold"``,
-        ``"homoclinic"``, ``"period-doubling"``, ``"torus"`` or ``"hopf"``; from the
-        older bisection
+        ``"homoclinic"``, ``"period-doubling"``, ``"torus"`` or ``"hopf"``; from the older bisection
         [`locate_lower_transition`][granular_clock.model.bifurcation.locate_lower_transition] the
         best period-law fit.
     cycle_state : array, shape (4,)

@@ -16,13 +16,11 @@ solution of ``dx/dtau = T f(x, p)`` with ``x(0) = x(1)``.  A mesh
 ``0 = tau_0 < ... < tau_N = 1`` carries on each interval a polynomial of degree
 ``m`` ([`DEGREE`][granular_clock.model.collocation.DEGREE] = 4) given by its values at ``m + 1``
 equally spaced nodes (the last node of an interval is the first of the next, the very last is the
-first
-node again: periodicity is built in).  The collocation equations hold at the ``m``
-Gauss-Legendre points of each interval.  With ``N`` intervals and dimension ``d``
-the unknowns are ``N m d`` node values, the period ``T`` and the parameter ``p``;
-the equations are the ``N m d`` collocation equations, the integral phase
-condition ``int <x, x_ref'> dtau = 0`` and the pseudo-arclength condition.
-The error at the mesh points is ``O(h^(2m))``.
+first node again: periodicity is built in). The collocation equations hold at the ``m``
+Gauss-Legendre points of each interval. With ``N`` intervals and dimension ``d`` the unknowns are
+``N m d`` node values, the period ``T`` and the parameter ``p``; the equations are the ``N m d``
+collocation equations, the integral phase condition ``int <x, x_ref'> dtau = 0`` and the
+pseudo-arclength condition. The error at the mesh points is ``O(h^(2m))``.
 
 Inner product of two functions on the mesh: ``int_0^1 <a, b> dtau`` by the Gauss
 rule of each interval (exact for the piecewise polynomials' products up to degree

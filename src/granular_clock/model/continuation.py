@@ -4,9 +4,9 @@
   eigenvalues are ``-sign*lam`` (mode ``s_L + s_R``) and the roots of the cubic
   of
   [`symmetric_characteristic_coefficients`][granular_clock.model.equations.symmetric_characteristic_coefficients],
-  so its **Hopf** points are the roots of ``c1 c2 - c3`` (with ``c2 > 0``,
-  ``omega = sqrt(c2)``) and its **pitchfork** points (steady, symmetry-breaking)
-  the roots of ``c3``; both are refined with ``scipy.optimize.brentq``.
+  so its **Hopf** points are the roots of ``c1 c2 - c3`` (with ``c2 > 0``, ``omega = sqrt(c2)``) and
+  its **pitchfork** points (steady, symmetry-breaking) the roots of ``c3``; both are refined with
+  ``scipy.optimize.brentq``.
 - Asymmetric branches: pseudo-arclength continuation of the reduced system
   ``g(n, m; A) = 0`` (two equations, unknowns ``(n, m, A)``), so folds are passed.
   **Saddle-node** points are where ``dA/ds`` changes sign (refined by solving

@@ -1,24 +1,20 @@
 """Pseudo-arclength continuation of limit cycles in one parameter, and what branches do.
 
 The cycles are discretised by orthogonal collocation
-([`.collocation`][granular_clock.model.collocation], where
-the choice of collocation over shooting is explained).  A branch is started
+([`.collocation`][granular_clock.model.collocation], where the choice of collocation over shooting
+is explained). A branch is started
 
 - from a **Hopf point** ([`start_from_hopf`][granular_clock.model.cycle_branch.start_from_hopf]):
   the first cycle is the linear one ``x0 + eps Re(q exp(2 pi i tau))`` (``q`` the critical
-  eigenvector),
-  corrected with the pseudo-arclength condition along that direction;
+  eigenvector), corrected with the pseudo-arclength condition along that direction;
 - from a **cycle found by integration**
-  ([`start_from_integration`][granular_clock.model.cycle_branch.start_from_integration]): one
-  period of the trajectory is sampled onto the mesh and corrected at fixed
-  parameter.
+  ([`start_from_integration`][granular_clock.model.cycle_branch.start_from_integration]): one period
+  of the trajectory is sampled onto the mesh and corrected at fixed parameter.
 
 Along the branch ([`continue_cycles`][granular_clock.model.cycle_branch.continue_cycles]) every
 point carries its period, amplitudes and Floquet multipliers (the trivial multiplier, closest to 1,
-first).
-Special points are found by sign changes of test functions between two steps and
-located by the secant method on the step length (each trial is a full corrector
-solve), to ``|test| < 1e-9``:
+first). Special points are found by sign changes of test functions between two steps and located by
+the secant method on the step length (each trial is a full corrector solve), to ``|test| < 1e-9``:
 
 - ``LPC`` (fold of cycles): the parameter component of the tangent, ``dp/ds``;
   there a second multiplier reaches +1;
@@ -35,9 +31,8 @@ see [`homoclinic_fit`][granular_clock.model.cycle_branch.homoclinic_fit]; also w
 gives up on such an approach,
 [`_homoclinic_signature`][granular_clock.model.cycle_branch._homoclinic_signature]: period grown by
 half, and the branch parallel to the period axis or a multiplier above 1e6), the step budget is
-spent (``"steps"``) or the
-corrector fails even with the smallest step (``"failed"``).  A failure before
-the first step is an error ([`UserInputError`][granular_clock.errors.UserInputError]).
+spent (``"steps"``) or the corrector fails even with the smallest step (``"failed"``). A failure
+before the first step is an error ([`UserInputError`][granular_clock.errors.UserInputError]).
 """
 
 from __future__ import annotations

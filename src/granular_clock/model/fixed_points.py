@@ -3,10 +3,9 @@
 At a fixed point ``s_L = n m`` and ``s_R = (1-n)(1-m)`` (for both variants), so
 the fixed points are the zeros of the two-variable *reduced* field
 ``g(n, m) = (dn/dt, dm/dt)`` evaluated there.
-[`find_fixed_points`][granular_clock.model.fixed_points.find_fixed_points] runs a
-vectorised Newton iteration on ``g`` from a grid of starts in ``(0, 1)^2``,
-keeps the converged, distinct roots and classifies them with the eigenvalues of
-the full 4x4 analytic Jacobian.
+[`find_fixed_points`][granular_clock.model.fixed_points.find_fixed_points] runs a vectorised Newton
+iteration on ``g`` from a grid of starts in ``(0, 1)^2``, keeps the converged, distinct roots and
+classifies them with the eigenvalues of the full 4x4 analytic Jacobian.
 
 The model is symmetric under ``(n, m, s_L, s_R) -> (1-n, 1-m, s_R, s_L)``
 (exchange of the boxes): asymmetric fixed points come in mirror pairs.

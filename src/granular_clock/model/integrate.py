@@ -1,10 +1,9 @@
 """Deterministic integration of the model and the common entry point
 [`simulate_model`][granular_clock.model.integrate.simulate_model].
 
-The deterministic model is integrated by ``scipy.integrate.solve_ivp``
-(default ``LSODA``, which switches to a stiff BDF method using the analytic
-Jacobian when needed; ``Radau``/``BDF`` use it always) with tight tolerances, and
-sampled on a uniform grid.  With ``D > 0``
+The deterministic model is integrated by ``scipy.integrate.solve_ivp`` (default ``LSODA``, which
+switches to a stiff BDF method using the analytic Jacobian when needed; ``Radau``/``BDF`` use it
+always) with tight tolerances, and sampled on a uniform grid. With ``D > 0``
 [`simulate_model`][granular_clock.model.integrate.simulate_model] hands over to
 [`granular_clock.model.noise.simulate_noisy`][granular_clock.model.noise.simulate_noisy].
 """
@@ -128,8 +127,7 @@ def integrate_deterministic(
     dt_sample : float
         Output step; samples at ``0, dt_sample, ...`` up to ``t_end``.
     method : str
-        A ``scipy.integrate.solve_ivp`` method; the implicit ones get the
-        analytic Jacobian.
+        A ``scipy.integrate.solve_ivp`` method; the implicit ones get the analytic Jacobian.
     rtol, atol : float
         Tolerances.
     """
@@ -184,8 +182,8 @@ def simulate_model(
         Output sampling step.
     D : float
         Noise strength, >= 0: ``dX = f(X) dt + sqrt(2 D) dW`` on each noisy
-        component (see ``granular_clock.model.noise``).  ``D = 0`` uses the
-        adaptive deterministic integrator.
+        component (see ``granular_clock.model.noise``). ``D = 0`` uses the adaptive deterministic
+        integrator.
     seed : int, optional
         Seed of the noise (``numpy.random.default_rng``).
     n_realisations : int

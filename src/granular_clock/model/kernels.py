@@ -2,8 +2,8 @@
 
 Plain functions on floats and arrays, no configs or files.  They
 compute the same field as
-[`granular_clock.model.equations.rhs_array`][granular_clock.model.equations.rhs_array]; a
-test checks that they agree.
+[`granular_clock.model.equations.rhs_array`][granular_clock.model.equations.rhs_array]; a test
+checks that they agree.
 """
 
 from __future__ import annotations

@@ -2,10 +2,10 @@
 
 Branches of cycles of the four-variable model ([`.cycle_branch`][granular_clock.model.cycle_branch],
 collocation in [`.collocation`][granular_clock.model.collocation]) started from the symmetric
-state's Hopf point, from the asymmetric pair's Hopf point, or from a cycle found by
-integration.  [`lower_end`][granular_clock.model.model_cycles.lower_end] reads off the branch where
-the stable cycle followed down from the symmetric Hopf point ends and why (the ``kind`` of the
-lower transition in ``model bifurcation``):
+state's Hopf point, from the asymmetric pair's Hopf point, or from a cycle found by integration.
+[`lower_end`][granular_clock.model.model_cycles.lower_end] reads off the branch where the stable
+cycle followed down from the symmetric Hopf point ends and why (the ``kind`` of the lower transition
+in ``model bifurcation``):
 
 - ``"fold"``: a fold of cycles (LPC) where the stable cycle meets an unstable one;
 - ``"homoclinic"``: the period grows without bound before any loss of stability;

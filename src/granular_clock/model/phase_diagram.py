@@ -10,8 +10,7 @@ fixed-step RK4 kernel (numba, parallel over points) and classified on the last
 
 Where attractors coexist (e.g. just above the lower transition) the Fig. 1a
 start decides.  Near a Hopf point the approach is slow and a thin band may be
-misclassified; the analytic Hopf line of ``hopf_line`` is
-drawn over the regions for that reason.
+misclassified; the analytic Hopf line of ``hopf_line`` is drawn over the regions for that reason.
 """
 
 from __future__ import annotations

@@ -13,7 +13,7 @@ Curves in the plane (``q``, ``A``), where ``q`` is ``R`` (at fixed ``lam``) or
 - **fold of cycles** (LPC): continued in ``q`` by steps.  At each new ``q`` the
   previous fold's cycle, moved a little to the stable side in ``A``, is corrected
   by collocation at fixed ``A`` and continued in ``A`` until the fold (located as
-  in [`.cycle_branch`][granular_clock.model.cycle_branch]).  The curve ends where that fails (the
+  in [`.cycle_branch`][granular_clock.model.cycle_branch]). The curve ends where that fails (the
   fold disappears, e.g. into a codimension-two point) or leaves the range.
 
 **Codimension-two points** are marked where two sampled curves cross (piecewise

@@ -1,11 +1,10 @@
 """Animation of a run's snapshots: the box with both species and ``n_i^L(t)``.
 
 [`animate_run`][granular_clock.plots.animation.animate_run] writes a GIF (matplotlib's Pillow
-writer, always available) or an MP4 (ffmpeg, only when ``ffmpeg`` is on the ``PATH``).  Each frame
-shows the
-box with the discs to scale (as [`plot_snapshot`][granular_clock.plots.snapshots.plot_snapshot]),
-a time label with the fractions in box L, and below it the run's ``n_i^L(t)``
-with a cursor at the frame's time.
+writer, always available) or an MP4 (ffmpeg, only when ``ffmpeg`` is on the ``PATH``). Each frame
+shows the box with the discs to scale (as
+[`plot_snapshot`][granular_clock.plots.snapshots.plot_snapshot]), a time label with the fractions in
+box L, and below it the run's ``n_i^L(t)`` with a cursor at the frame's time.
 """
 
 from __future__ import annotations

@@ -54,8 +54,8 @@ def plot_fig2a_bifurcation(table: Any, ax: Any = None, *, parameter: str = "gamm
         The sweep
         ([`granular_clock.analysis.sweep.run_sweep`][granular_clock.analysis.sweep.run_sweep]), with
         columns ``gamma``, ``regime``, ``oscillation_<species>``, ``asymmetry_<species>``.
-        Oscillation amplitude: half the mean peak-to-peak swing per cycle
-        (``docs/analysis.md``); ``A_asym = <|n_i^L - 1/2|>``.
+        Oscillation amplitude: half the mean peak-to-peak swing per cycle (``docs/analysis.md``);
+        ``A_asym = <|n_i^L - 1/2|>``.
     ax : matplotlib Axes, optional
     parameter : str
         The swept column (``"gamma"``).

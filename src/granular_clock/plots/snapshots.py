@@ -1,15 +1,13 @@
 """Snapshots of the box: walls, partition, discs to scale (paper, Fig. 1).
 
 [`plot_snapshot`][granular_clock.plots.snapshots.plot_snapshot] draws one configuration;
-[`plot_fig1`][granular_clock.plots.snapshots.plot_fig1] the paper's four
-panels of one run (the Fig. 1a start and three moments of the first oscillation),
-chosen from the run's ``n_left`` series by
+[`plot_fig1`][granular_clock.plots.snapshots.plot_fig1] the paper's four panels of one run (the Fig.
+1a start and three moments of the first oscillation), chosen from the run's ``n_left`` series by
 [`fig1_times`][granular_clock.plots.snapshots.fig1_times].
 
-Discs are drawn as an ``EllipseCollection`` per
-species in data units, so a disc of diameter ``sigma`` covers ``sigma`` on both
-axes whatever the figure size (the axes have an equal aspect ratio).  Lengths are
-in ``sigma1`` (small-disc diameters).
+Discs are drawn as an ``EllipseCollection`` per species in data units, so a disc of diameter
+``sigma`` covers ``sigma`` on both axes whatever the figure size (the axes have an equal aspect
+ratio). Lengths are in ``sigma1`` (small-disc diameters).
 """
 
 from __future__ import annotations

@@ -5,8 +5,8 @@ The Eggers one-component model ``dn/dt = -n F(n) + (1 - n) F(1 - n)`` with
 ``F(n) = exp(-n^2 / A)`` comes from [`granular_clock.model.eggers`][granular_clock.model.eggers]
 ([`eggers_branches`][granular_clock.plots.sweep.eggers_branches] tabulates its fixed points).
 Linearising at ``n = 1/2``: ``f'(1/2) = -2 F(1/2) (1 - 1/(2A))``, so the symmetric state loses
-stability at ``A_c = 1/2`` and two asymmetric states ``n_* = 1/2 +- a`` branch
-off (supercritical pitchfork, ``a ~ sqrt(A_c - A)``).
+stability at ``A_c = 1/2`` and two asymmetric states ``n_* = 1/2 +- a`` branch off (supercritical
+pitchfork, ``a ~ sqrt(A_c - A)``).
 """
 
 from __future__ import annotations
@@ -209,9 +209,8 @@ def plot_one_component(
         Estimate ``gamma_c`` where ``A_asym`` crosses this level
         ([`critical_value`][granular_clock.plots.sweep.critical_value]); default: from the regime
         column, midway between the largest ``gamma`` classified ``asymmetric`` and the next point.
-        The
-        dotted line is the binomial noise level ``sqrt(2/pi) sqrt(1/(4N))`` of
-        ``A_asym`` for ``N`` independent discs at ``n = 1/2``.
+        The dotted line is the binomial noise level ``sqrt(2/pi) sqrt(1/(4N))`` of ``A_asym`` for
+        ``N`` independent discs at ``n = 1/2``.
     axes : pair of Axes, optional
 
     Returns
