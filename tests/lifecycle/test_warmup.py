@@ -66,18 +66,22 @@ def test_warmup_fills_the_cache_that_a_run_then_uses(tmp_path):
 
 def test_the_command_line_defaults_to_the_makefiles_cache_folder():
     """With NUMBA_CACHE_DIR unset, ``granular-clock`` (in a virtual environment)
-    uses ``<venv>/numba-cache/<hash of the sources>``: the Makefile's
-    ``NUMBA_CACHE_DIR`` when the venv is the checkout's ``.venv``."""
+    sets it for its own process to ``<venv>/numba-cache/<hash of the sources>``:
+    the Makefile's ``NUMBA_CACHE_DIR`` when the venv is the checkout's ``.venv``.
+    (Nothing is compiled or written: numba is not imported.)"""
     from granular_clock.md import warmup
 
     if sys.prefix == sys.base_prefix or not os.access(sys.prefix, os.W_OK):
         pytest.skip("not in a writable virtual environment")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    check = subprocess.run(_cli("warmup", "--check"), env=env, capture_output=True,
-                           text=True, timeout=120)
-    folder = Path(sys.prefix) / "numba-cache" / warmup.source_hash()
-    assert check.returncode in (0, 1), check.stderr
-    assert folder in Path(check.stdout.split(": ", 1)[1].strip()).parents
+    code = ("import os, sys; from granular_clock.cli import _process_defaults; "
+            "_process_defaults(); print(os.environ.get('NUMBA_CACHE_DIR')); "
+            "print('numba' in sys.modules)")
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                          text=True, timeout=120, check=True)
+    folder, numba_loaded = proc.stdout.split()
+    assert Path(folder) == Path(sys.prefix) / "numba-cache" / warmup.source_hash()
+    assert numba_loaded == "False"
     if shutil.which("make") is None:
         pytest.skip("no make")
     make = subprocess.run(
@@ -88,6 +92,24 @@ def test_the_command_line_defaults_to_the_makefiles_cache_folder():
     made = Path(make.stdout.strip())
     assert made.name == warmup.source_hash()
     assert made.parent == REPO / ".venv" / "numba-cache"
+
+
+def test_main_applies_the_process_defaults_to_a_command_only(monkeypatch, capsys):
+    """``main()`` run as the program (no argv) sets them before a command; with
+    argv (a library caller) or for --version it leaves the process alone."""
+    from granular_clock import cli
+
+    calls = []
+    monkeypatch.setattr(cli, "_process_defaults", lambda: calls.append(1))
+    monkeypatch.setattr(sys, "argv", ["granular-clock", "info", "/nonexistent/run.h5"])
+    assert cli.main() == 2
+    assert calls == [1]
+    assert cli.main(["info", "/nonexistent/run.h5"]) == 2
+    monkeypatch.setattr(sys, "argv", ["granular-clock", "--version"])
+    with pytest.raises(SystemExit):
+        cli.main()
+    assert calls == [1]
+    capsys.readouterr()
 
 
 class _Clock:
