@@ -69,6 +69,8 @@ FIGURE_FILES = (
 ANIMATION_FILE = "clock.gif"
 #: The two-parameter curves of the model (the full plan only, ``ReproducePlan.curves``).
 CURVES_FILE = "fig3_curves.png"
+#: Formats of the figures (``figure_format``, ``granular-clock reproduce --format``).
+FIGURE_FORMATS = ("png", "pdf", "svg")
 SUMMARY_FILE = "summary.json"
 SWEEP_CSV = "sweep.csv"
 
@@ -458,6 +460,7 @@ def reproduce(
     *,
     progress: bool = True,
     log_stream: Any = sys.stderr,
+    figure_format: str = "png",
     **changes: Any,
 ) -> dict[str, Any]:
     """Run everything the paper's figures need and write figures and data to ``out_dir``.
@@ -472,6 +475,9 @@ def reproduce(
         A progress bar over the simulations (on a terminal).
     log_stream : file or None
         Where one line per step goes (default stderr); ``None`` is silent.
+    figure_format : {"png", "pdf", "svg"}
+        Format of the figures (``--format``): the names of the module docstring with
+        this suffix instead of ``.png`` (the animation stays a GIF).
     **changes
         Fields of [`ReproducePlan`][granular_clock.reproduce.ReproducePlan] to change
         (``workers=1``...).
@@ -553,7 +559,12 @@ def reproduce(
     summary: dict[str, Any] = {"plan": plan.to_dict(), "runs": runs, "figures": figures,
                                "missing": missing, "timings": timings}
 
+    if figure_format not in FIGURE_FORMATS:
+        raise UserInputError(f"figure_format must be one of {FIGURE_FORMATS}, got "
+                             f"{figure_format!r}")
+
     def save(fig: Any, name: str) -> None:
+        name = str(Path(name).with_suffix(f".{figure_format}"))
         fig.savefig(out / name, dpi=130)
         plt.close(fig)
         figures.append(name)

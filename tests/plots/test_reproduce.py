@@ -48,6 +48,14 @@ def test_reproduce_writes_every_figure_and_its_data_then_reuses_the_runs(tmp_pat
     assert {r["status"] for r in rerun["sweep_rows"]} == {"read"}
     assert str(out / "fig1_snapshots.png") in capsys.readouterr().out
 
+    # vector figures from the same runs: --format svg writes the figures as SVG
+    assert main(["reproduce", "--preset", "tiny", "--out", str(out), "--quiet",
+                 "--no-animation", "--format", "svg"]) == 0
+    assert str(out / "fig1_snapshots.svg") in capsys.readouterr().out
+    for name in FIGURE_FILES:
+        svg = (out / name).with_suffix(".svg")
+        assert svg.read_bytes().startswith(b"<?xml"), svg
+
     # another sweep in the same folder is refused before anything runs
     with pytest.raises(UserInputError, match="another sweep"):
         reproduce(out, "tiny", progress=False, log_stream=None, sweep_gammas=(0.5, 0.9))

@@ -60,6 +60,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-animation", dest="animation", action="store_false", default=None,
                    help="do not write clock.gif")
     p.add_argument("--quiet", action="store_true", help="no progress bar or log")
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default="png",
+                   help="figure format: png (default), or pdf or svg (vector)")
     p.set_defaults(handler=reproduce_command, preset="quick")
 
 
@@ -94,7 +96,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
     summary = reproduce(
         args.out, args.preset, progress=not args.quiet,
         log_stream=None if args.quiet else sys.stderr,
-        workers=args.workers, animation=args.animation,
+        workers=args.workers, animation=args.animation, figure_format=args.format,
     )
     for name in summary["figures"]:
         print(Path(args.out) / name)
