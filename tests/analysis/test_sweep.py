@@ -270,10 +270,12 @@ def test_cli_reads_back_a_finished_sweep(local: SweepResult, tmp_path, capsys):
     for name in ("sweep.csv", "sweep.json", "bifurcation.png"):
         assert (out / name).stat().st_size > 0
     status = main(["sweep", "--range", "0.4", "0.6", "2", "--out", str(out), *CLI_TINY,
-                   "--workers", "1"])
+                   "--workers", "1", "--format", "pdf"])
     assert status == 0
     text = capsys.readouterr().out
     assert "asymmetry_small" in text and "read" in text
+    assert str(out / "bifurcation.pdf") in text  # --format pdf: a vector figure
+    assert (out / "bifurcation.pdf").read_bytes().startswith(b"%PDF")
 
 
 @pytest.mark.parametrize(
