@@ -1,4 +1,5 @@
-"""One call that measures everything: :func:`analyze_signal` -> JSON-able dict."""
+"""One call that measures everything:
+[`analyze_signal`][granular_clock.analysis.summary.analyze_signal] -> JSON-able dict."""
 
 from __future__ import annotations
 
@@ -54,7 +55,7 @@ SWING_FACTOR = 2.0
 
 
 #: Verdicts that claim a state rather than a motion: the record must show the state
-#: formed early (:func:`formation_fraction`).
+#: formed early (`formation_fraction`).
 STATE_REGIMES = ("asymmetric", "homogeneous")
 #: Slack, in fraction of a species' discs, around the band of the record's second
 #: half that a species must have entered to have formed: about one binomial
@@ -77,7 +78,7 @@ def formation_fraction(t: ArrayLike, x: ArrayLike,
     """When each species reached its state, as a fraction of the record (shape [S]).
 
     The state of a species is the band of its values over the record's second half
-    (the 1st to 99th percentile, as :func:`~granular_clock.analysis.stationary.transient_end`
+    (the 1st to 99th percentile, as `transient_end`
     takes it) widened by ``tolerance``; it formed at the first sample inside.
     """
     t = np.asarray(t, dtype=np.float64)
@@ -90,10 +91,11 @@ def formation_fraction(t: ArrayLike, x: ArrayLike,
 
 
 def _too_few_samples(t: ArrayLike, n_left: ArrayLike, t_min: float | None) -> dict | None:
-    """``None`` if the record and its stationary part hold :data:`MIN_SAMPLES`
-    samples; else what is known about the shortfall.  A ``t_min`` given by the
-    caller that leaves too few samples is not a verdict but an error
-    (:func:`~granular_clock.analysis.stationary.stationary_part` raises it)."""
+    """``None`` if the record and its stationary part hold
+    [`MIN_SAMPLES`][granular_clock.analysis.summary.MIN_SAMPLES] samples; else what is known about
+    the shortfall. A ``t_min`` given by the caller that leaves too few samples is not a verdict but
+    an error
+    ([`stationary_part`][granular_clock.analysis.stationary.stationary_part] raises it)."""
     t_arr = np.asarray(t, dtype=np.float64)
     if t_arr.ndim != 1:
         return None  # as_signal reports the shape
@@ -175,13 +177,13 @@ def analyze_signal(
         One name per column; default ``["small", "big"]`` for two species.
     t_min : float, optional
         Start of the stationary part; default automatic
-        (:func:`~granular_clock.analysis.stationary.transient_end`).
+        ([`transient_end`][granular_clock.analysis.stationary.transient_end]).
     thresholds : RegimeThresholds, optional
         Of the regime classifier.
     counts : sequence of int, optional
         Discs of each species: they weight the species' formation times
-        (:func:`formation_fraction`) in the mixture's, which a state verdict needs
-        at most :data:`MAX_FORMATION` when ``t_min`` is automatic (default: equal
+        (`formation_fraction`) in the mixture's, which a state verdict needs
+        at most `MAX_FORMATION` when ``t_min`` is automatic (default: equal
         weights).  ``analyze``, sweeps and ``reproduce`` pass the run's own numbers.
 
     Returns
@@ -374,12 +376,12 @@ def analyze_signal(
 
 def _within_run_errors(ts: np.ndarray, xs: np.ndarray, names: Sequence[str], spectra: Any,
                        cycles: Any, unresolved: Mapping[str, Any]) -> dict[str, Any]:
-    """Standard errors from blocks of one run (:mod:`granular_clock.analysis.blocks`):
-    of the mean cycle period and the oscillation amplitude from blocks of cycles,
-    of the asymmetry amplitude from blocks of whole cycles (time blocks without
-    cycles), of the phase lag from blocks of its cycle-by-cycle values
-    (:func:`~granular_clock.analysis.blocks.per_cycle_lags`); ``None`` where there
-    are too few blocks.  (The cross-spectral lag computed on blocks of the record
+    """Standard errors from blocks of one run
+    ([`granular_clock.analysis.blocks`][granular_clock.analysis.blocks]): of the mean cycle period
+    and the oscillation amplitude from blocks of cycles, of the asymmetry amplitude from blocks of
+    whole cycles (time blocks without cycles), of the phase lag from blocks of its cycle-by-cycle
+    values ([`per_cycle_lags`][granular_clock.analysis.blocks.per_cycle_lags]); ``None`` where there
+    are too few blocks. (The cross-spectral lag computed on blocks of the record
     gave half the spread between independent runs: not used.)"""
     from granular_clock.analysis.blocks import block_error, per_cycle_lags, time_block_error
 

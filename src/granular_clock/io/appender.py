@@ -1,12 +1,12 @@
 """Append-only run files: a run writes its samples and snapshots as they are made.
 
-A :class:`RunAppender` keeps the run file open for the run's whole life in
+A `RunAppender` keeps the run file open for the run's whole life in
 HDF5's single-writer/multiple-reader (SWMR) mode.  The layout is the run file's
 (``docs/files.md``), with every time series and snapshot dataset chunked and
 growing along its first axis, the dimension ``t`` (the dataset ``t`` of its
 group, a netCDF coordinate variable), the CF attributes and the per-disc
 constants of the snapshots (``species``, ``diameter`` [disc], which do not grow)
-stamped by :func:`granular_clock.io.conventions.stamp_conventions` before SWMR
+stamped by `granular_clock.io.conventions.stamp_conventions` before SWMR
 mode starts, and the checkpoint in two slots:
 
     /checkpoint/slot0/<name>, /checkpoint/slot1/<name>
@@ -24,19 +24,19 @@ plus the state, whatever the length of the run.  Because SWMR orders HDF5's
 metadata writes so that the file is consistent at every moment, a ``SIGKILL`` at
 any instant leaves a file whose commit record names a complete checkpoint and
 rows that all exist; rows written after the last commit are ignored by
-:func:`granular_clock.io.read_run` and made again, bit for bit, on resume.
+`granular_clock.io.read_run` and made again, bit for bit, on resume.
 
 Every chunked dataset carries HDF5's Fletcher-32 checksum, and the commit record
 the CRC-32 of its slot and of the pieces that define the system (the
 configuration's attributes, the per-disc constants, the axes' labels:
-:func:`granular_clock.io.runfile.seal_static`), so bytes damaged on disk give a
+`granular_clock.io.runfile.seal_static`), so bytes damaged on disk give a
 clear read error rather than wrong numbers or a resume with the wrong physics.
 
 While the run goes on (or after it was killed) the file is marked as open for
-writing: :func:`granular_clock.io.read_run` opens it in SWMR-read mode; other
+writing: `granular_clock.io.read_run` opens it in SWMR-read mode; other
 programs can do the same (``h5py.File(path, "r", swmr=True)``).  A run that ends
 normally closes the file, which then opens in any HDF5 (1.10 or later) or
-netCDF-4 reader: the object formats are bounded by :data:`LIBVER`.  (A killed
+netCDF-4 reader: the object formats are bounded by `LIBVER`.  (A killed
 file opens in others once ``h5clear -s`` has cleared its mark, on a copy.)
 Resuming or forking a run builds a new file from the source's committed prefix
 (one copy, written to a temporary name and renamed into place).
@@ -73,7 +73,7 @@ from granular_clock.io.runfile import (
 
 #: Layout version of append-only files (``format_version`` root attribute): 3
 #: since the commit record holds the checksum of the pieces that define the
-#: system (``static_crc``, :func:`granular_clock.io.runfile.seal_static`); 2
+#: system (``static_crc``, `granular_clock.io.runfile.seal_static`); 2
 #: before.
 APPEND_FORMAT_VERSION = 3
 
@@ -304,7 +304,7 @@ class RunAppender:
         ``kind`` or ``<name>_dim<k>`` for others) and their sizes in ``sizes``.
         The units and descriptions of the series of ``docs/files.md`` are the
         layout's; the others' ``units`` must parse with
-        :data:`granular_clock.units.ureg`.
+        `granular_clock.units.ureg`.
     sizes : mapping
         Size of each dimension named in ``series``.
     event_kinds : list of str
@@ -314,7 +314,7 @@ class RunAppender:
         An engine state (``Simulation.state_dict()``): names, dtypes and shapes
         of the checkpoint arrays.
     extra_attrs : mapping
-        More root attributes (``history``...), as for :func:`write_run`.
+        More root attributes (``history``...), as for `write_run`.
     prefix : mapping, optional
         Rows to start from: ``timeseries`` (name -> array), ``snapshots``
         (name -> array) and ``checkpoint`` (state arrays), ``commit`` (dict), the
@@ -538,7 +538,7 @@ class RunAppender:
     # -- writing -----------------------------------------------------------------------
     def ensure_space(self, nbytes: int) -> None:
         """Raise ``OSError(ENOSPC)`` unless the disk has room for ``nbytes`` more plus
-        :data:`SPACE_MARGIN` (called before a commit writes anything)."""
+        `SPACE_MARGIN` (called before a commit writes anything)."""
         self._check_free(self.path, nbytes)
 
     @staticmethod
@@ -570,7 +570,7 @@ class RunAppender:
         self.n_frames = _append(self._frames, frames, self.n_frames)
 
     def append_changes(self, changes: list[dict[str, Any]]) -> None:
-        """Append change records (JSON-able dicts of at most :data:`CHANGE_BYTES`)."""
+        """Append change records (JSON-able dicts of at most `CHANGE_BYTES`)."""
         if not changes:
             return
         rows = []

@@ -1,8 +1,8 @@
 """Sub-commands ``granular-clock info`` and ``granular-clock export``.
 
-Both call the public functions of :mod:`granular_clock.io`; bad files raise
-:class:`~granular_clock.errors.FileFormatError`, which the command line prints as
-one line with exit status 2.
+Both call the public functions of ``granular_clock.io``; bad files raise
+[`FileFormatError`][granular_clock.errors.FileFormatError], which the command line prints as one
+line with exit status 2.
 """
 
 from __future__ import annotations
@@ -125,7 +125,7 @@ def json_safe(value: Any) -> Any:
 
 
 def print_json(value: Any) -> None:
-    """Print ``value`` as strict JSON (:func:`json_safe`), indented, keys sorted."""
+    """Print ``value`` as strict JSON (`json_safe`), indented, keys sorted."""
     print(json.dumps(json_safe(value), indent=2, sort_keys=True, allow_nan=False))
 
 

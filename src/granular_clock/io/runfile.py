@@ -19,16 +19,16 @@ The layout is documented in ``docs/files.md``; in short::
     /checkpoint/<name>    engine state, stored bit for bit; attr meta (optional)
 
 Dimensions are HDF5 dimension scales in the netCDF-4 convention, and the file
-carries the CF conventions (:mod:`granular_clock.io.conventions`), so
-``xarray.open_dataset(path, group="timeseries")`` gives named dimensions with
-``t`` as the index (cf_xarray's T axis), ``species``, ``side``, ``kind``, and
-units that :data:`granular_clock.units.ureg` parses.  (Files written before
-the conventions have a value-less ``sample`` and ``frame`` dimension instead of
-``t``; every reader here reads both.)  The first axis of the layouts below,
-named ``sample``, is the dimension ``t`` in the file.
+carries the CF conventions ([`granular_clock.io.conventions`][granular_clock.io.conventions]), so
+``xarray.open_dataset(path, group="timeseries")`` gives named dimensions with ``t`` as the index
+(cf_xarray's T axis), ``species``, ``side``, ``kind``, and units that ``granular_clock.units.ureg``
+parses. (Files written before the conventions have a value-less ``sample`` and ``frame`` dimension
+instead of ``t``; every reader here reads both.) The first axis of the layouts below, named
+``sample``, is the dimension ``t`` in the file.
 
-Every write goes through :func:`granular_clock.io.atomic.atomic_write`: a crash at
-any instant leaves the previous complete file or the new complete file.
+Every write goes through
+[`granular_clock.io.atomic.atomic_write`][granular_clock.io.atomic.atomic_write]: a crash at any
+instant leaves the previous complete file or the new complete file.
 
 Units: lengths in ``sigma1``, masses in ``m``, times in ``sqrt(sigma1/g)``,
 energies (and temperatures) in ``m g sigma1``.
@@ -60,14 +60,14 @@ if TYPE_CHECKING:  # pragma: no cover
 #: Value of the root attribute ``format`` of every run file.
 FORMAT = "granular_clock.run"
 #: Newest layout version this code reads; files with a larger one are refused.
-#: Both writers write version 3: :func:`write_run` (the whole file at once) and
-#: the append-only files (:mod:`granular_clock.io.appender`), told apart by
+#: Both writers write version 3: `write_run` (the whole file at once) and
+#: the append-only files ([`granular_clock.io.appender`][granular_clock.io.appender]), told apart by
 #: ``/checkpoint/commit``.  Version 3 adds the checksum of the pieces that define
-#: the system (:func:`seal_static`); files of version 1 (``write_run``) and 2
+#: the system (`seal_static`); files of version 1 (``write_run``) and 2
 #: (append-only) of earlier versions have none and are read with a warning.
 FORMAT_VERSION = 3
 WHOLE_FILE_FORMAT_VERSION = 3
-#: The first format version with the checksum of :func:`seal_static`.
+#: The first format version with the checksum of `seal_static`.
 STATIC_CRC_FORMAT_VERSION = 3
 
 UNITS = {
@@ -206,9 +206,9 @@ class RunData:
         writer stored; plus ``event_kinds`` (list of str) when ``events`` is there.
     snapshots : dict, LazySnapshots or None
         ``t`` [k], ``x``, ``y``, ``vx``, ``vy`` [k, N] float64, or ``None``
-        (a :class:`LazySnapshots` with ``read_run(..., load_snapshots=False)``).
-        The per-disc ``species`` and ``diameter`` of the file's snapshots are
-        ``final["species"]`` and ``final["diameter"]``.
+        (a [`LazySnapshots`][granular_clock.io.runfile.LazySnapshots] with
+        ``read_run(..., load_snapshots=False)``). The per-disc ``species`` and ``diameter`` of the
+        file's snapshots are ``final["species"]`` and ``final["diameter"]``.
     final : dict
         ``x``, ``y``, ``vx``, ``vy``, ``diameter``, ``mass`` [N] float64,
         ``species`` [N] int32 and ``t`` (0-d float64, time of that state).
@@ -240,7 +240,7 @@ class RunData:
         return int(np.shape(self.timeseries["t"])[0])
 
     def __enter__(self) -> RunData:
-        """``with open_run(path) as run:``.  :func:`read_run` has read what the
+        """``with open_run(path) as run:``.  `read_run` has read what the
         run holds and closed the file already (snapshots read with
         ``load_snapshots=False`` open it for each field they read), so nothing
         is left to close: the block only scopes the run, and the file may be
@@ -251,13 +251,13 @@ class RunData:
         return None
 
     def to_xarray(self) -> xarray.Dataset:
-        """The time series as an :class:`xarray.Dataset`, made from the rows in
-        memory, as :func:`open_timeseries` gives them from the file: dimension
+        """The time series as an `xarray.Dataset`, made from the rows in
+        memory, as `open_timeseries` gives them from the file: dimension
         ``t`` (an index coordinate, the T axis for cf_xarray), ``species``,
         ``side``, ``compartment`` and ``kind`` with their labels, CF ``units``
         (pint syntax) and ``long_name`` on every variable of the layout; other
         series with their own axes ``<name>_dim<k>`` (without units: the file's
-        are in :func:`open_timeseries`).  Attributes: ``config`` (JSON),
+        are in `open_timeseries`).  Attributes: ``config`` (JSON),
         ``package_version`` and ``complete`` (0/1)."""
         return timeseries_dataset(self.timeseries, self.config, attrs={
             "config": self.config.to_json(), "package_version": self.package_version,
@@ -271,10 +271,10 @@ class RunData:
 
 def timeseries_dataset(timeseries: Mapping[str, Any], config: SimulationConfig, *,
                        attrs: Mapping[str, Any] | None = None) -> xarray.Dataset:
-    """Time series in memory (``t`` [S], the series of :data:`TIMESERIES_LAYOUT`,
+    """Time series in memory (``t`` [S], the series of `TIMESERIES_LAYOUT`,
     others with the sample axis first, ``event_kinds``) as the
-    :class:`xarray.Dataset` that :func:`open_timeseries` reads from a file (see
-    :meth:`RunData.to_xarray`)."""
+    `xarray.Dataset` that `open_timeseries` reads from a file (see
+    `RunData.to_xarray`)."""
     import xarray as xr
 
     from granular_clock.io.conventions import cf_dataset
@@ -368,7 +368,7 @@ def write_run(
     extra_attrs : mapping, optional
         More root attributes; numbers and strings are stored as they are,
         anything else (bools too: netCDF-C drops boolean attributes)
-        JSON-encoded, and decoded again by :func:`read_run`.
+        JSON-encoded, and decoded again by [`read_run`][granular_clock.io.runfile.read_run].
 
     Raises
     ------
@@ -676,7 +676,7 @@ def _extra_dimension(group: h5py.Group, scales: dict, name: str, size: int) -> s
 
 def _write_snapshots(f: h5py.File, snapshots: dict[str, np.ndarray]) -> None:
     """The snapshots along the dimension ``t`` (per-disc constants are added by
-    :func:`~granular_clock.io.conventions.stamp_conventions` from ``/final``)."""
+    [`stamp_conventions`][granular_clock.io.conventions.stamp_conventions] from ``/final``)."""
     group = f.create_group("snapshots")
     group.attrs["description"] = "full states every snapshot_interval of simulated time"
     n_discs = snapshots["x"].shape[1]
@@ -717,10 +717,10 @@ def _write_checkpoint(
 
 
 def static_items(f: h5py.File) -> list[str]:
-    """What :func:`seal_static` covers in ``f``: the root attributes of
-    :data:`STATIC_ROOT_ATTRS` and the scalar copies of the config fields
+    """What `seal_static` covers in ``f``: the root attributes of
+    `STATIC_ROOT_ATTRS` and the scalar copies of the config fields
     (``"/@gamma"``...), the ``kinds`` of ``/timeseries/events``
-    (``"/timeseries/events@kinds"``) and the datasets of :data:`STATIC_DATASETS`
+    (``"/timeseries/events@kinds"``) and the datasets of `STATIC_DATASETS`
     the file has (``"/final/species"``...)."""
     config_keys = set(json.loads(_decode(f.attrs["config"])))
     names = [*STATIC_ROOT_ATTRS, *sorted(config_keys & set(f.attrs) - set(STATIC_ROOT_ATTRS))]
@@ -733,10 +733,10 @@ def static_items(f: h5py.File) -> list[str]:
 
 def seal_static(f: h5py.File) -> int:
     """Write the root attribute ``checksum_covers`` (JSON list of
-    :func:`static_items`) into a run file being written and return the CRC-32
-    of those pieces (:func:`static_crc`).  The writers store it: the
+    `static_items`) into a run file being written and return the CRC-32
+    of those pieces (`static_crc`).  The writers store it: the
     append-only file in its commit record (field ``static_crc``, itself under
-    the record's own CRC), :func:`write_run` as the root attribute
+    the record's own CRC), `write_run` as the root attribute
     ``static_crc``."""
     f.attrs["checksum_covers"] = json.dumps(static_items(f))
     return static_crc(f)
@@ -773,7 +773,7 @@ def static_crc(f: h5py.File) -> int:
     return crc
 
 
-#: Paths already warned about by :func:`_check_static` (one warning a file).
+#: Paths already warned about by `_check_static` (one warning a file).
 _WARNED: set[str] = set()
 
 
@@ -898,7 +898,7 @@ def _read_group(group: h5py.Group, skip: tuple[str, ...] = (),
 
 def read_run(path: str | Path, *, load_checkpoint: bool = False,
              load_snapshots: bool = True) -> RunData:
-    """Read a run file written by :func:`write_run`.
+    """Read a run file written by [`write_run`][granular_clock.io.runfile.write_run].
 
     Parameters
     ----------
@@ -908,7 +908,8 @@ def read_run(path: str | Path, *, load_checkpoint: bool = False,
         Also load the checkpoint arrays (needed to resume; can be large).
     load_snapshots : bool
         Load the snapshots (``False``: ``snapshots`` is a
-        :class:`LazySnapshots` that reads a field from the file when asked).
+        [`LazySnapshots`][granular_clock.io.runfile.LazySnapshots] that reads a field from the file
+        when asked).
 
     Returns
     -------
@@ -1093,17 +1094,15 @@ def read_root_attrs(path: str | Path) -> dict[str, Any]:
 
 
 def open_timeseries(path: str | Path) -> xarray.Dataset:
-    """The ``/timeseries`` group as an in-memory :class:`xarray.Dataset`.
+    """The ``/timeseries`` group as an in-memory ``xarray.Dataset``.
 
     Dimensions: ``t`` (the sample times, an index: ``ds.sel(t=...)``),
     ``species`` (coordinate: species names), ``side`` (coordinate ``["L",
     "R"]``), ``compartment`` and ``kind`` (event kind names).  Every variable
-    has the CF attributes ``units`` (pint syntax, :data:`granular_clock.units.ureg`)
-    and ``long_name``, ``t`` also ``axis = "T"``, for files written before the
-    CF conventions too (their ``sample`` dimension becomes ``t``).  The root
-    attributes of the file (format, package version, config JSON, ``complete``
-    as 0/1, ...) are the dataset's attributes.  The data is loaded and the file
-    closed.
+    has the CF attributes ``units`` (pint syntax, ``granular_clock.units.ureg``) and ``long_name``,
+    ``t`` also ``axis = "T"``, for files written before the CF conventions too (their ``sample``
+    dimension becomes ``t``). The root attributes of the file (format, package version, config JSON,
+    ``complete`` as 0/1, ...) are the dataset's attributes. The data is loaded and the file closed.
 
     Parameters
     ----------
@@ -1113,7 +1112,7 @@ def open_timeseries(path: str | Path) -> xarray.Dataset:
     Raises
     ------
     FileFormatError
-        As :func:`read_run`.
+        As [`read_run`][granular_clock.io.runfile.read_run].
     """
     import xarray
 

@@ -1,7 +1,7 @@
 """``granular-clock live`` and ``granular-clock view``: watch a run in the browser.
 
 ``live [the simulate flags or --config]`` starts the engine in a worker process
-(:mod:`granular_clock.live.worker`) and serves the page on ``127.0.0.1`` (the
+(`granular_clock.live.worker`) and serves the page on ``127.0.0.1`` (the
 port given with ``--port``, or one the system chooses; the address is printed).
 ``view RUN.h5`` replays a finished or running file in the same page, with a time
 slider over its snapshots and its time series.  Ctrl-C (or SIGTERM) stops the

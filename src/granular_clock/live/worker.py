@@ -1,10 +1,10 @@
-"""The engine side of the live view: a :class:`~granular_clock.md.run.Run` in a
+"""The engine side of the live view: a `Run` in a
 process of its own, with one more operation that publishes frames and obeys the
 page's controls.
 
 The worker runs the ordinary run lifecycle (its file is an ordinary run file,
-append-only, with checkpoints), plus a :class:`LiveOperation` fired by a
-:class:`Pace` trigger: about every ``1 / fps`` wall seconds, or when the engine
+append-only, with checkpoints), plus a `LiveOperation` fired by a
+`Pace` trigger: about every ``1 / fps`` wall seconds, or when the engine
 reaches the simulated time the chosen speed allows.  At each firing it hands the
 latest frame (positions, occupancy, temperatures) to the server without waiting
 (a slow viewer drops frames, it never slows the engine) and applies the

@@ -57,12 +57,13 @@ def place_discs(
         ``x = W/2``).
     rng : numpy Generator
     segments : ndarray [n, 3], optional
-        Partition segments ``(x, bottom, top)`` (:mod:`granular_clock.md.geometry`)
-        that discs never overlap, instead of the one given by ``wall_h``.
+        Partition segments ``(x, bottom, top)``
+        ([`granular_clock.md.geometry`][granular_clock.md.geometry]) that discs never overlap,
+        instead of the one given by ``wall_h``.
 
     check : bool
         Refuse up front a region whose discs cover more than the placement
-        reaches (:func:`reachable_fraction`, :data:`RSA_MIXTURE_BOUND`).
+        reaches (`reachable_fraction`, `RSA_MIXTURE_BOUND`).
 
     Returns
     -------
@@ -142,21 +143,21 @@ RSA_MIXTURE_BOUND = 0.70
 #: The kinetics of random sequential placement near jamming (Pomeau 1980;
 #: Swendsen 1981): the chance that a try lands in free space falls as
 #: ``RSA_KINETICS * (RSA_JAMMING - theta)**3`` at coverage ``theta``.  Measured with
-#: :func:`place_discs` in a 100 x 185 region of discs of diameter 1 (free
+#: `place_discs` in a 100 x 185 region of discs of diameter 1 (free
 #: fractions 0.018, 0.0037 and 0.00074 at coverages 0.41, 0.47 and 0.50; 12,000
 #: discs, coverage 0.509, take 1.07e6 tries): 7, to within 10 %.
 RSA_KINETICS = 7.0
 
 
 def reachable_fraction(area: float, disc_area: float, max_attempts: int) -> float:
-    """The coverage at which :func:`place_discs` is expected to run out of tries
+    """The coverage at which `place_discs` is expected to run out of tries
     in a region of ``area`` filled with equal discs of area ``disc_area``.
 
     A disc fails when its ``max_attempts`` tries all land on covered space, with
     probability ``exp(-max_attempts * phi(theta))`` at coverage ``theta`` (free
-    fraction ``phi``, :data:`RSA_KINETICS`); the reach is where the expected
+    fraction ``phi``, `RSA_KINETICS`); the reach is where the expected
     number of failures, ``area / disc_area`` times the integral of that
-    probability over ``theta``, becomes 1.  Below :data:`RSA_JAMMING`, and the
+    probability over ``theta``, becomes 1.  Below `RSA_JAMMING`, and the
     closer to it the more tries a disc gets (0.52 for the paper's half box and
     20,000 tries).  A bounded region also loses a little at its walls, not
     counted here, so the estimate is on the generous side.
@@ -178,8 +179,8 @@ def _check_packing(radius: np.ndarray, regions: list[tuple[float, float, float, 
                    max_attempts: int = 20000) -> None:
     """Refuse at once a region whose discs cover more than random placement
     reaches (it would otherwise fail only after minutes of tries): for equal
-    discs the estimate of :func:`reachable_fraction`, for a mixture
-    :data:`RSA_MIXTURE_BOUND`."""
+    discs the estimate of `reachable_fraction`, for a mixture
+    `RSA_MIXTURE_BOUND`."""
     groups: dict[tuple[float, float, float, float], list[int]] = {}
     for i, region in enumerate(regions):
         groups.setdefault(tuple(float(v) for v in region), []).append(i)

@@ -1,20 +1,26 @@
 """What a run does besides the engine: operations attached to triggers.
 
-In the manner of HOOMD-blue's writers and updaters, a :class:`granular_clock.md.run.Run`
-is a :class:`~granular_clock.md.simulation.Simulation` plus a list of operations,
-each with a :mod:`trigger <granular_clock.md.triggers>`:
+In the manner of HOOMD-blue's writers and updaters, a
+[`granular_clock.md.run.Run`][granular_clock.md.run.Run] is a
+[`Simulation`][granular_clock.md.simulation.Simulation] plus a list of operations, each with a
+[trigger][granular_clock.md.triggers]:
 
-- :class:`Sampler`: the time series, one row of every :class:`Observable` per firing;
-- :class:`SnapshotWriter`: positions and velocities of all discs;
-- :class:`Checkpointer`: commits the engine state and the new rows to the run file;
-- :class:`Progress`: calls ``callback(time, collisions)`` (progress bars, logs);
-- :class:`Action`: any user function ``action(run)``, which may read or change
-  the simulation (a change is written into the run's history with
-  :meth:`granular_clock.md.run.Run.record_change`).
+- [`Sampler`][granular_clock.md.operations.Sampler]: the time series, one row of every
+  [`Observable`][granular_clock.md.operations.Observable] per firing;
+- [`SnapshotWriter`][granular_clock.md.operations.SnapshotWriter]: positions and velocities of all
+  discs;
+- [`Checkpointer`][granular_clock.md.operations.Checkpointer]: commits the engine state and the new
+  rows to the run file;
+- [`Progress`][granular_clock.md.operations.Progress]: calls ``callback(time, collisions)``
+  (progress bars, logs);
+- [`Action`][granular_clock.md.operations.Action]: any user function ``action(run)``, which may read
+  or change the simulation (a change is written into the run's history with
+  [`granular_clock.md.run.Run.record_change`][granular_clock.md.run.Run.record_change]).
 
-Observables are declared once (:func:`builtin_observables`); the sampler, the
-run file's writer and its readers iterate over the declarations, so an
-observable a user adds from Python (``run.add_observable(...)``) is sampled,
+Observables are declared once
+([`builtin_observables`][granular_clock.md.operations.builtin_observables]); the sampler, the run
+file's writer and its readers iterate over the declarations, so an observable a user adds from
+Python (``run.add_observable(...)``) is sampled,
 written and read back like the built-in ones without touching the engine::
 
     run = Run(SimulationConfig(gamma=0.58, duration=200.0), out="run.h5")
@@ -29,10 +35,10 @@ When several operations fire at the same moment they act in the order
 sampler, snapshot writer, user actions, checkpointer, progress (their
 ``priority``), so a checkpoint holds the sample just taken.
 
-Every checkpoint keeps each operation's :meth:`Operation.state` (its trigger's
+Every checkpoint keeps each operation's `Operation.state` (its trigger's
 position) and a resumed run to which the same operations are added again
 restores them, so they fire as in the uninterrupted run.  A run writes only its
-own :class:`Sampler` and :class:`SnapshotWriter` to its file: ``Run.add``
+own `Sampler` and `SnapshotWriter` to its file: ``Run.add``
 refuses one of the user's (add observables to the run's sampler instead).
 """
 
@@ -64,9 +70,8 @@ class Observable:
         Dataset name in ``/timeseries`` and key of ``RunResult.timeseries``.
     fn : callable
         ``fn(sim, observed) -> number or array``: ``sim`` the
-        :class:`~granular_clock.md.simulation.Simulation` at the sample time,
-        ``observed`` what ``sim.observe()`` gave for this sample (computed once
-        per sample for all observables).
+        [`Simulation`][granular_clock.md.simulation.Simulation] at the sample time, ``observed``
+        what ``sim.observe()`` gave for this sample (computed once per sample for all observables).
     dims : tuple of str
         Names of the axes after the sample axis: ``species``, ``compartment``,
         ``side``, ``kind``, or names of the observable's own axes (their sizes
@@ -138,7 +143,7 @@ def builtin_observables(n_compartments: int) -> list[Observable]:
 
 
 class Operation:
-    """Base class of the run's operations: a trigger and :meth:`act`."""
+    """Base class of the run's operations: a trigger and ``act``."""
 
     priority = 50
 

@@ -1,22 +1,23 @@
 """When a run's operations act: every ``dt`` of simulated time, every ``k``
 collisions, every ``s`` wall seconds, or after every call into the compiled loop.
 
-A trigger is asked two things by the run loop (:class:`granular_clock.md.run.Run`):
-where the engine must stop so that it can fire exactly (:meth:`Trigger.next_time`
-in simulated time, :meth:`Trigger.next_collisions` in collisions), and, after each
-call into the engine, whether it fires now (:meth:`Trigger.due`).  Simulated-time
-triggers fire on the exact grid ``t_k = phase + k dt`` (the engine stops there: its
-flights are lazy, so stopping does not change the trajectory); collision triggers
-at exactly every ``k``-th collision; wall-clock triggers at the first return from
-the engine after ``s`` seconds (the engine returns at least every ~0.1 s).
+A trigger is asked two things by the run loop
+([`granular_clock.md.run.Run`][granular_clock.md.run.Run]): where the engine must stop so that it
+can fire exactly ([`Trigger.next_time`][granular_clock.md.triggers.Trigger.next_time] in simulated
+time, [`Trigger.next_collisions`][granular_clock.md.triggers.Trigger.next_collisions] in
+collisions), and, after each call into the engine, whether it fires now
+([`Trigger.due`][granular_clock.md.triggers.Trigger.due]). Simulated-time triggers fire on the exact
+grid ``t_k = phase + k dt`` (the engine stops there: its flights are lazy, so stopping does not
+change the trajectory); collision triggers at exactly every ``k``-th collision; wall-clock triggers
+at the first return from the engine after ``s`` seconds (the engine returns at least every ~0.1 s).
 
-Every trigger's state (:meth:`Trigger.state`: a simulated-time trigger's next
+Every trigger's state (`Trigger.state`: a simulated-time trigger's next
 index, a collision trigger's next count) is saved with each checkpoint of the run
-file, and restored (:meth:`Trigger.restore`) when the run is resumed, so a
+file, and restored (`Trigger.restore`) when the run is resumed, so a
 resumed run fires exactly where the uninterrupted one does (never twice at the
 resume point).  A trigger without a saved state (an operation added only on
 resume, or a file from before the states were saved) starts at the resume with
-:meth:`Trigger.resume_at`.
+`Trigger.resume_at`.
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ class Trigger:
         return NEVER_COLLISIONS
 
     def due(self, time: float, collisions: int, wall: float) -> bool:
-        """Whether it fires now (the run then calls :meth:`fired`)."""
+        """Whether it fires now (the run then calls ``fired``)."""
         return False
 
     def fired(self, time: float, collisions: int, wall: float) -> None:
@@ -58,7 +59,7 @@ class Trigger:
         state: at the first firing at or after that moment."""
 
     def state(self) -> dict[str, Any]:
-        """What a checkpoint keeps (JSON-able numbers), for :meth:`restore`."""
+        """What a checkpoint keeps (JSON-able numbers), for `restore`."""
         return {}
 
     def restore(self, state: dict[str, Any]) -> None:

@@ -60,6 +60,8 @@ def register(subparsers: Any) -> None:
     p.add_argument("--no-animation", dest="animation", action="store_false", default=None,
                    help="do not write clock.gif")
     p.add_argument("--quiet", action="store_true", help="no progress bar or log")
+    p.add_argument("--format", choices=("png", "pdf", "svg"), default="png",
+                   help="figure format: png (default), or pdf or svg (vector)")
     p.set_defaults(handler=reproduce_command, preset="quick")
 
 
@@ -82,9 +84,6 @@ def animate_command(args: argparse.Namespace) -> int:
             f"{args.run!r} holds no snapshots; simulate it with --snapshot-interval "
             "(e.g. granular-clock simulate --snapshot-interval 50 ...)"
         )
-    import matplotlib
-
-    matplotlib.use("Agg")
     animate_run(run, out, fps=args.fps, every=args.every, max_frames=args.max_frames,
                 dpi=args.dpi, progress=not args.quiet and sys.stderr.isatty())
     print(out)
@@ -92,15 +91,12 @@ def animate_command(args: argparse.Namespace) -> int:
 
 
 def reproduce_command(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
     from granular_clock.reproduce import reproduce
 
     summary = reproduce(
         args.out, args.preset, progress=not args.quiet,
         log_stream=None if args.quiet else sys.stderr,
-        workers=args.workers, animation=args.animation,
+        workers=args.workers, animation=args.animation, figure_format=args.format,
     )
     for name in summary["figures"]:
         print(Path(args.out) / name)
