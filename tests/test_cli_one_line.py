@@ -10,6 +10,7 @@ from granular_clock import cli
 from granular_clock.cli import main
 from granular_clock.config import read_toml
 from granular_clock.errors import UserInputError
+from granular_clock.md.warmup import NOTICE
 
 TINY = ["--n-small", "30", "--n-big", "6", "--size-ratio", "3", "--W", "30", "--H", "30",
         "--quiet"]
@@ -85,7 +86,7 @@ def test_a_toml_nested_5000_deep_is_one_line(tmp_path, capsys):
 
 
 def test_ctrl_c_while_the_commands_are_loaded_is_one_line(monkeypatch, capsys):
-    def interrupted():
+    def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(cli, "build_parser", interrupted)
@@ -100,7 +101,7 @@ def test_ctrl_c_while_the_flags_are_parsed_is_one_line(monkeypatch, capsys):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(parser, "parse_args", interrupted)
-    monkeypatch.setattr(cli, "build_parser", lambda: parser)
+    monkeypatch.setattr(cli, "build_parser", lambda *args, **kwargs: parser)
     lines = one_line(capsys, ["simulate"], status=130)
     assert lines == ["granular-clock: interrupted"]
 
@@ -153,7 +154,8 @@ def test_a_run_above_the_warning_size_warns_first_and_goes_on(tmp_path, capsys, 
                    str(out)])
     captured = capsys.readouterr()
     assert status == 0, captured.err
-    lines = captured.err.splitlines()
+    # (a cold numba cache adds its one notice line before compiling: not this test's)
+    lines = [line for line in captured.err.splitlines() if line != NOTICE]
     assert len(lines) == 1 and lines[0].startswith("granular-clock: warning: "), captured.err
     assert "projected" in lines[0]
     assert out.exists() and captured.out.startswith(f"wrote {out}")
@@ -168,7 +170,7 @@ def test_a_small_run_warns_about_nothing(tmp_path, capsys):
     loud = [word for word in TINY if word != "--quiet"]
     assert main(["simulate", *loud, "--collisions", "20", "--log-interval", "0", "--out",
                  str(out)]) == 0
-    assert capsys.readouterr().err == ""
+    assert capsys.readouterr().err in ("", NOTICE + "\n")
 
 
 if __name__ == "__main__":  # pragma: no cover
