@@ -44,7 +44,8 @@ def main() -> None:
     url = proc.stdout.readline().split()[2]
     frames = []
     try:
-        with urllib.request.urlopen(url + "stream", timeout=120) as stream:
+        base, _, query = url.partition("?")  # the page's address carries the token
+        with urllib.request.urlopen(f"{base}stream?{query}", timeout=120) as stream:
             start = None
             while True:
                 line = stream.readline()

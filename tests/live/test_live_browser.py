@@ -1,7 +1,9 @@
 """Issue 12: the live view, driven in a real headless Chromium (Selenium).
 
 The server runs as ``granular-clock live`` in a child process, on a port the
-system chooses; the tests read its address from its first line.  Where Chromium
+system chooses; the tests read its address (with the server's token) from its
+first line, open that page in the browser and send their own requests with
+the token (:func:`_route`).  Where Chromium
 or its driver is missing the tests are skipped with the reason printed (``make
 test`` says so); with ``GRANULAR_CLOCK_REQUIRE_BROWSER=1`` (``.ci/run``) a missing
 browser is a failure instead.  Screenshots go to ``test-artifacts/`` at the top of
@@ -68,6 +70,12 @@ def _start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, str]:
     return proc, line.split()[2]
 
 
+def _route(url: str, route: str) -> str:
+    """The address of a route of the server whose page is ``url`` (with its token)."""
+    base, _, query = url.partition("?")
+    return f"{base}{route}?{query}"
+
+
 def _stderr(tmp_path: Path) -> str:
     return (tmp_path / "stderr.txt").read_text()
 
@@ -121,7 +129,7 @@ def _first_frame(stream) -> bytes:
 
 
 def _post(url: str, body: bytes) -> tuple[int, dict]:
-    request = urllib.request.Request(url + "control", data=body, method="POST")
+    request = urllib.request.Request(_route(url, "control"), data=body, method="POST")
     try:
         with urllib.request.urlopen(request, timeout=30) as reply:
             return reply.status, json.loads(reply.read())
@@ -165,6 +173,32 @@ def test_the_page_draws_frames_plots_and_obeys_the_controls(browser, server):
     assert browser.save_screenshot(str(ARTIFACTS / "live-view.png"))
 
 
+def test_the_plot_has_a_legend_a_time_axis_and_the_history_so_far(browser, server):
+    proc, url, path = server
+    with urllib.request.urlopen(_route(url, "stream"), timeout=30) as stream:
+        _first_frame(stream)  # the run is going
+    for _ in range(600):  # wait until the server has a few frames of history
+        with urllib.request.urlopen(_route(url, "series"), timeout=30) as reply:
+            if len(json.loads(reply.read())["t"]) > 3:
+                break
+        time.sleep(0.1)
+    browser.get(url)  # a page opened now starts with the run so far
+    _wait(browser, "window.live && window.live.frames > 1")
+    assert browser.execute_script("return window.live.history") > 3
+    assert browser.execute_script("return window.live.points.length") > 3
+    assert browser.execute_script("return window.live.legend") == [
+        "small, compartment 0", "big, compartment 0"]
+    axes = browser.execute_script("return window.live.axes")
+    assert axes["x"] == "simulated time t" and axes["ticks"] >= 2
+
+
+def test_the_page_without_the_token_says_what_is_missing(browser, server):
+    proc, url, path = server
+    browser.get(url.partition("?")[0])
+    _wait(browser, "document.getElementById('status').textContent.includes('token')")
+    assert browser.execute_script("return window.live.frames") == 0
+
+
 def test_bad_controls_are_refused_on_the_page_and_the_run_goes_on(browser, server):
     proc, url, path = server
     browser.get(url)
@@ -189,7 +223,7 @@ def test_bad_controls_are_refused_on_the_page_and_the_run_goes_on(browser, serve
 def test_a_second_viewer_and_a_viewer_leaving_mid_stream(browser, server):
     proc, url, path = server
     # a raw viewer that reads one frame and then goes away mid-stream
-    with urllib.request.urlopen(url + "stream", timeout=30) as stream:
+    with urllib.request.urlopen(_route(url, "stream"), timeout=30) as stream:
         _first_frame(stream)
     browser.get(url)
     _wait(browser, "window.live && window.live.frames > 1")
@@ -205,7 +239,7 @@ def test_a_second_viewer_and_a_viewer_leaving_mid_stream(browser, server):
 
 def test_ctrl_c_stops_the_server_and_leaves_the_run_file_complete(tmp_path):
     proc, url = _start(tmp_path, "live", *FLAGS, "--out", "stop.h5", "--quiet")
-    with urllib.request.urlopen(url + "stream", timeout=30) as stream:
+    with urllib.request.urlopen(_route(url, "stream"), timeout=30) as stream:
         _first_frame(stream)
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=120) == 0, _stderr(tmp_path)
@@ -223,7 +257,7 @@ def test_view_replays_a_file_with_a_time_slider(browser, tmp_path):
     proc, url = _start(tmp_path, "view", str(path))
     try:
         browser.get(url)
-        _wait(browser, "window.live && window.live.frames >= 1")
+        _wait(browser, "window.live && window.live.frames >= 1 && window.live.series >= 1")
         assert browser.execute_script("return window.live.points.length") == 21
         first = browser.execute_script("return document.getElementById('box').toDataURL()")
         browser.execute_script(

@@ -17,13 +17,15 @@ def test_live_view_in_a_notebook_serves_frames_and_takes_controls(tmp_path):
     view = LiveView(config, out=tmp_path / "nb.h5")
     try:
         assert view.url in view._repr_html_() and "<iframe" in view._repr_html_()
-        info = json.loads(urllib.request.urlopen(view.url + "info", timeout=30).read())
+        info = json.loads(urllib.request.urlopen(f"{view.base_url}info?token={view.token}",
+                                                 timeout=30).read())
         assert info["mode"] == "live" and len(info["diameter"]) == 72
         reply = view.control("gamma", 0.42)
         assert reply["ok"], reply
         with pytest.raises(ValueError, match="alpha must be"):
             view.control("alpha", 2.0)
-        with urllib.request.urlopen(view.url + "stream", timeout=60) as stream:
+        with urllib.request.urlopen(f"{view.base_url}stream?token={view.token}",
+                                    timeout=60) as stream:
             for _ in range(600):
                 line = stream.readline()
                 if line.startswith(b"data: "):

@@ -2,10 +2,21 @@
 
 ``live [the simulate flags or --config]`` starts the engine in a worker process
 (:mod:`granular_clock.live.worker`) and serves the page on ``127.0.0.1`` (the
-port given with ``--port``, or one the system chooses; the address is printed).
+port given with ``--port``, or one the system chooses; the address is printed,
+with the token the server made at start: ``http://127.0.0.1:PORT/?token=...``,
+see :mod:`granular_clock.live.server`).  ``--host`` other than this machine's
+loopback serves the page and its controls to the network: a warning says so.
 ``view RUN.h5`` replays a finished or running file in the same page, with a time
-slider over its snapshots and its time series.  Ctrl-C (or SIGTERM) stops the
-server; in ``live`` the run is ended first, so its file is complete.
+slider over its snapshots and its time series; a file still being written is
+read again whenever it has changed (its committed prefix), so the page grows
+with it.  Ctrl-C (or SIGTERM) stops the server; in ``live`` the run is ended
+first, so its file is complete.
+
+A reset in ``live`` starts a new run in ``NAME-1.h5``, ``NAME-2.h5``, ... for
+``--out NAME.h5``, taking the next name that is not an existing file: a reset
+never replaces a file.  With ``--overwrite`` it takes ``NAME-1.h5``, ... in turn
+and replaces them, as ``--overwrite`` replaces ``--out``.  At the end ``live``
+names the file written last.
 """
 
 from __future__ import annotations
@@ -37,8 +48,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(discs, occupancy, temperatures, controls) on 127.0.0.1.")
     add_config_arguments(p)
     p.add_argument("--out", metavar="FILE", default="live.h5",
-                   help="run file of the live run (live.h5; a reset starts live-1.h5, ...)")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+                   help="run file of the live run (live.h5; a reset starts live-1.h5, ..., "
+                   "the next name that is not an existing file)")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing --out (and, at a reset, an existing live-1.h5, ...)")
     _server_arguments(p)
     p.set_defaults(handler=live_command)
 
@@ -53,9 +66,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 def _server_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=int, default=0,
-                   help="port on 127.0.0.1 (default 0: one the system chooses)")
+                   help="port on 127.0.0.1, 1..65535 (default 0: one the system chooses)")
     p.add_argument("--host", default="127.0.0.1",
-                   help="interface to serve on (default 127.0.0.1: this machine only)")
+                   help="interface to serve on (default 127.0.0.1: this machine only; any "
+                   "other serves the controls to the network, to whoever has the address "
+                   "with its token)")
     p.add_argument("--quiet", action="store_true", help="print only the address")
 
 
@@ -76,20 +91,49 @@ def _info(config: Any, mode: str, **more: Any) -> dict[str, Any]:
 class LiveBackend:
     """The worker process and the queues to it."""
 
-    def __init__(self, config: Any, out: Path, command_line: str) -> None:
+    def __init__(self, config: Any, out: Path, command_line: str,
+                 overwrite: bool = False) -> None:
         from granular_clock.live.worker import worker_main
 
         ctx = mp.get_context("spawn")
         self.commands = ctx.Queue()
         self.replies = ctx.Queue()
         self.frames = ctx.Queue(maxsize=2)
+        self.files = ctx.Queue()  # ("file", path) at each run's start, ("error", message)
+        self.written: list[Path] = []
+        self.error: str | None = None
         self.process = ctx.Process(
             target=worker_main, args=(config.to_json(), str(out), self.commands,
-                                      self.replies, self.frames, command_line),
+                                      self.replies, self.frames, command_line, self.files,
+                                      overwrite),
             daemon=True)
         self.lock = threading.Lock()
         self.next_id = 0
-        self.process.start()
+        # the worker ignores Ctrl-C (it is sent to the whole process group, and the
+        # worker would print a traceback): the server ends it with a quit command
+        # (an ignored SIGINT is inherited through exec, and Python keeps it ignored)
+        old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+        try:
+            self.process.start()
+        finally:
+            signal.signal(signal.SIGINT, old)
+
+    def _drain_files(self) -> None:
+        while True:
+            try:
+                kind, text = self.files.get_nowait()
+            except (queue.Empty, EOFError, OSError, ValueError):
+                return
+            if kind == "file":
+                self.written.append(Path(text))
+            else:
+                self.error = text
+
+    @property
+    def last_file(self) -> Path | None:
+        """The file of the run started last (a reset starts a new one)."""
+        self._drain_files()
+        return self.written[-1] if self.written else None
 
     def control(self, command: dict[str, Any]) -> dict[str, Any]:
         if not self.process.is_alive():
@@ -126,6 +170,7 @@ class LiveBackend:
         if self.process.is_alive():
             self.process.terminate()
             self.process.join(5)
+        self._drain_files()
         return self.process.exitcode
 
 
@@ -133,10 +178,41 @@ class ViewBackend:
     """A run file's snapshots and time series, read when asked."""
 
     def __init__(self, path: Path) -> None:
+        self.path = path
+        self.lock = threading.Lock()
+        self.stamp: tuple[int, int, int] | None = None
+        self.refresh()
+
+    def _stamp(self) -> tuple[int, int, int] | None:
+        try:
+            st = self.path.stat()
+        except OSError:
+            return None
+        return (st.st_ino, st.st_size, st.st_mtime_ns)
+
+    def refresh(self) -> None:
+        """Read the file again if it changed since it was read (a run still being
+        written: its committed prefix grows); a file that cannot be read at this
+        moment (mid-replace) keeps the last reading."""
+        from granular_clock.errors import FileFormatError
         from granular_clock.io import read_run
 
-        self.path = path
-        self.run = read_run(path, load_snapshots=False)
+        with self.lock:
+            stamp = self._stamp()
+            if stamp is not None and stamp == self.stamp:
+                return
+            try:
+                self.run = read_run(self.path, load_snapshots=False)
+            except FileFormatError:
+                if self.stamp is None:
+                    raise
+                return
+            self.stamp = stamp
+
+    @property
+    def frames(self) -> int:
+        snaps = self.run.snapshots
+        return 0 if snaps is None else len(snaps["t"])
 
     def control(self, command: dict[str, Any]) -> dict[str, Any]:
         return {"ok": False, "message": "this is a replay of a file: no controls"}
@@ -144,6 +220,7 @@ class ViewBackend:
     def frame(self, index: int) -> dict[str, Any]:
         from granular_clock.live.server import encode_positions
 
+        self.refresh()
         snaps = self.run.snapshots
         if snaps is None:
             final = self.run.final
@@ -157,11 +234,15 @@ class ViewBackend:
                 "y": encode_positions(snaps["y"][index])}
 
     def series(self) -> dict[str, Any]:
+        """The time series so far, the number of snapshots and whether the file
+        is complete (the page asks again while it is not)."""
+        self.refresh()
         ts = self.run.timeseries
         return {"t": np.asarray(ts["t"]).tolist(),
                 "occupancy": np.asarray(ts["occupancy"] if "occupancy" in ts
                                         else ts["n_left"][..., None]).tolist(),
-                "temperature": np.asarray(ts["temperature"]).tolist()}
+                "temperature": np.asarray(ts["temperature"]).tolist(),
+                "frames": self.frames, "complete": bool(self.run.complete)}
 
 
 def _close(server: Any) -> None:
@@ -171,11 +252,33 @@ def _close(server: Any) -> None:
     server.server_close()
 
 
-def _serve(server: Any, args: argparse.Namespace, what: str, stop: Any) -> int:
-    from granular_clock.live.server import serve_in_thread
+def _server(args: argparse.Namespace, backend: Any, info: dict[str, Any],
+            config: Any) -> Any:
+    """The server on ``--host``/``--port`` (one line, exit 2, if it cannot be)."""
+    from granular_clock.live.server import LiveServer
 
-    thread = serve_in_thread(server)
+    if isinstance(args.port, bool) or not 0 <= args.port <= 65535:
+        raise UserInputError(f"--port must be in 0..65535 (0: one the system chooses), "
+                             f"got {args.port}")
+    try:
+        return LiveServer(args.port, backend, info, host=args.host, config=config)
+    except (OSError, OverflowError, UnicodeError) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc)
+        raise UserInputError(f"--host {args.host} --port {args.port}: cannot serve there "
+                             f"({reason})") from exc
+
+
+def _serve(server: Any, args: argparse.Namespace, what: str, stop: Any) -> int:
+    from granular_clock.live.server import is_loopback
+
+    thread = _start_serving(server)
     print(f"granular-clock {what}: {server.url} (Ctrl-C to stop)", flush=True)
+    if not is_loopback(args.host):
+        print(f"granular-clock {what}: warning: --host {args.host} serves this page "
+              f"{'and its controls ' if what == 'live' else ''}to the network: anyone "
+              "who has the address with its token can watch"
+              f"{' and change the run' if what == 'live' else ''}", file=sys.stderr,
+              flush=True)
 
     def on_term(signum: int, frame: Any) -> None:
         raise KeyboardInterrupt
@@ -193,9 +296,14 @@ def _serve(server: Any, args: argparse.Namespace, what: str, stop: Any) -> int:
     return 0
 
 
+def _start_serving(server: Any) -> threading.Thread:
+    from granular_clock.live.server import serve_in_thread
+
+    return serve_in_thread(server)
+
+
 def live_command(args: argparse.Namespace) -> int:
-    from granular_clock.io.preflight import check_output
-    from granular_clock.live.server import LiveServer
+    from granular_clock.io.preflight import OutputLock, check_output
     from granular_clock.md.commands import config_from_args
 
     config = config_from_args(args)
@@ -203,37 +311,38 @@ def live_command(args: argparse.Namespace) -> int:
         config = config.replace(duration=1e15, collisions=None)  # until stopped
     out = check_output(args.out, overwrite=args.overwrite,
                        exists_hint="replace it with --overwrite or choose another --out")
+    with OutputLock(out):  # another process writing --out: one line now, not later
+        pass
     info = _info(config, "live")
+    server = _server(args, None, info, config)
+    backend = None
     try:
-        server = LiveServer(args.port, None, info, host=args.host)
-    except OSError as exc:
-        raise UserInputError(f"--port {args.port}: cannot serve there ({exc.strerror})") from exc
-    backend = LiveBackend(config, out, getattr(args, "command_line", "granular-clock live"))
-    server.backend = backend
-    pump = threading.Thread(target=backend.pump, args=(server.hub,), daemon=True)
-    pump.start()
-    try:
+        backend = LiveBackend(config, out, getattr(args, "command_line", "granular-clock live"),
+                              overwrite=args.overwrite)
+        server.backend = backend
+        pump = threading.Thread(target=backend.pump, args=(server.hub,), daemon=True)
+        pump.start()
         _serve(server, args, "live", stop=lambda: not backend.process.is_alive())
     finally:
-        code = backend.stop()
+        code = backend.stop() if backend is not None else None
         _close(server)
+    assert backend is not None
+    if backend.error is not None:
+        raise UserInputError(backend.error)
+    last = backend.last_file or out
     if not args.quiet:
-        print(f"granular-clock live: the run is in {out}", file=sys.stderr)
+        earlier = [str(p) for p in backend.written[:-1]]
+        more = f" (after {len(earlier)} reset{'s' * (len(earlier) > 1)}: earlier runs in " \
+            f"{', '.join(earlier)})" if earlier else ""
+        print(f"granular-clock live: the run is in {last}{more}", file=sys.stderr)
     return 0 if code in (0, None) else 1
 
 
 def view_command(args: argparse.Namespace) -> int:
-    from granular_clock.live.server import LiveServer
-
     path = Path(args.run)
     backend = ViewBackend(path)
-    snaps = backend.run.snapshots
-    info = _info(backend.run.config, "view", frames=0 if snaps is None else len(snaps["t"]),
-                 path=str(path))
-    try:
-        server = LiveServer(args.port, backend, info, host=args.host)
-    except OSError as exc:
-        raise UserInputError(f"--port {args.port}: cannot serve there ({exc.strerror})") from exc
+    info = _info(backend.run.config, "view", frames=backend.frames, path=str(path))
+    server = _server(args, backend, info, backend.run.config)
     try:
         _serve(server, args, "view", stop=None)
     finally:
@@ -253,9 +362,13 @@ class LiveView:
         Without ``collisions`` the run goes on until stopped (its ``duration`` is
         not used).
     out : path
-        The run file (``live.h5``; replaced).
+        The run file (``live.h5``; replaced).  A reset starts ``live-1.h5``, ...,
+        the next name that is not an existing file.
     port : int
         Port on 127.0.0.1 (0: one the system chooses).
+
+    ``url`` is the page's address with the server's token (the iframe's
+    address); ``token`` the token alone, for requests made from Python.
     """
 
     def __init__(self, config: Any, out: str | Path = "live.h5", port: int = 0,
@@ -264,9 +377,10 @@ class LiveView:
 
         if config.collisions is None:
             config = config.replace(duration=1e15)
+        self.config = config
         self.out = Path(out)
         self.height = height
-        self.server = LiveServer(port, None, _info(config, "live"))
+        self.server = LiveServer(port, None, _info(config, "live"), config=config)
         self.backend = LiveBackend(config, self.out, "LiveView (Python)")
         self.server.backend = self.backend
         threading.Thread(target=self.backend.pump, args=(self.server.hub,), daemon=True).start()
@@ -276,19 +390,32 @@ class LiveView:
     def url(self) -> str:
         return self.server.url
 
+    @property
+    def base_url(self) -> str:
+        """``http://127.0.0.1:PORT/`` (routes go after it; add ``?token=``)."""
+        return self.server.base_url
+
+    @property
+    def token(self) -> str:
+        return self.server.token
+
     def _repr_html_(self) -> str:
-        return (f'<iframe src="{self.url}" width="100%" height="{self.height}" '
+        import html
+
+        return (f'<iframe src="{html.escape(self.url)}" width="100%" height="{self.height}" '
                 'style="border: 0"></iframe>')
 
     def control(self, cmd: str, value: Any = None) -> dict[str, Any]:
-        """Send a control as the page would (``view.control("gamma", 0.4)``)."""
+        """Send a control as the page would (``view.control("gamma", 0.4)``);
+        ``ValueError`` for a value the configuration refuses."""
         from granular_clock.live.server import check_control
 
         message = {"cmd": cmd} if value is None else {"cmd": cmd, "value": value}
-        return self.backend.control(check_control(message))
+        return self.backend.control(check_control(message, self.config))
 
     def stop(self) -> Path:
-        """End the run and the server; returns the run file."""
+        """End the run and the server; returns the file written last (after a
+        reset, the newest run's)."""
         self.backend.stop()
         _close(self.server)
-        return self.out
+        return self.backend.last_file or self.out

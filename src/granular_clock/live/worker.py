@@ -25,7 +25,9 @@ commands that came in:
     included.
 ``reset``
     Ends this run (its file complete) and starts a new one from the initial
-    state, with the current ``gamma`` and ``alpha``, in ``NAME-1.h5``, ...
+    state, with the current ``gamma`` and ``alpha``, in ``NAME-1.h5``, ...: the
+    next of these names that is not an existing file (with ``overwrite``, the
+    next in turn, replaced).
 ``quit``
     Ends the run (its file complete) and the worker.
 
@@ -151,8 +153,10 @@ class LiveOperation(Operation):
             self.trigger.fired(sim.time, sim.collisions, time.perf_counter())
             return True, f"speed {value:g} per second"
         if cmd in ("gamma", "alpha"):
+            from granular_clock.live.server import checked_change
+
             value = number()
-            new = run.config.replace(**{cmd: value})  # validates (UserInputError)
+            new = checked_change(run.config, cmd, value)  # the configuration's rule
             if cmd == "gamma":
                 sim.fp[layout.P_TG] = new.T_G
             else:
@@ -218,12 +222,29 @@ class LiveOperation(Operation):
                 self.serve_commands(run, min(ahead, 1.0))
 
 
+def reset_name(path: Path, part: int, overwrite: bool) -> tuple[Path, int]:
+    """The file of the run after reset number ``part`` and the part it is:
+    ``NAME-part.h5``, or (without ``overwrite``) the first ``NAME-k.h5`` with
+    ``k >= part`` that is not an existing file."""
+    while True:
+        target = path.with_name(f"{path.stem}-{part}{path.suffix}")
+        if overwrite or not os.path.lexists(target):
+            return target, part
+        part += 1
+
+
 def worker_main(config_json: str, out: str, commands: Any, replies: Any, frames: Any,
-                command_line: str) -> None:
-    """The worker process: runs until a ``quit`` command (see the module docstring)."""
+                command_line: str, files: Any = None, overwrite: bool = False) -> None:
+    """The worker process: runs until a ``quit`` command (see the module docstring).
+
+    ``files`` (a queue) gets ``("file", path)`` as each run starts and
+    ``("error", message)`` for bad input (a file another process is writing):
+    the server says it in one line.
+    """
     import logging
 
     from granular_clock.config import SimulationConfig
+    from granular_clock.errors import UserInputError
     from granular_clock.md.run import Run
 
     logging.basicConfig(level=logging.WARNING)
@@ -232,7 +253,10 @@ def worker_main(config_json: str, out: str, commands: Any, replies: Any, frames:
     part = 0
     speed = math.inf
     while True:
-        target = path if part == 0 else path.with_name(f"{path.stem}-{part}{path.suffix}")
+        if part == 0:
+            target = path
+        else:
+            target, part = reset_name(path, part, overwrite)
         run = Run(config, out=target, handle_signals=False, overwrite=True,
                   command=command_line)
         run.call_seconds = 0.5 / FPS
@@ -240,7 +264,15 @@ def worker_main(config_json: str, out: str, commands: Any, replies: Any, frames:
         pace.speed = speed
         live = LiveOperation(pace, commands, replies, frames)
         run.add(live)
-        run.run()
+        if files is not None:
+            files.put(("file", str(target)))
+        try:
+            run.run()
+        except UserInputError as exc:
+            if files is None:
+                raise
+            files.put(("error", str(exc)))
+            return
         if live.quit or not live.reset:
             return
         config, speed, part = run.config, pace.speed, part + 1
