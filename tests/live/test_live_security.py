@@ -169,6 +169,21 @@ def test_the_run_goes_on_after_a_refused_gamma(view):
         raise AssertionError("the simulated clock stopped")
 
 
+def test_a_gamma_whose_speeds_the_clock_cannot_resolve_is_refused(view):
+    # gamma = 1e300 has a finite floor temperature, but a disc at that floor's
+    # speed crosses its diameter in ~1e-151: the clock would never move again
+    assert view.control("resume")["ok"]
+    status, reply = _request(view.url, "POST", "/control", b'{"cmd": "gamma", "value": 1e300}')
+    assert status == 400 and reply["ok"] is False and "resolve" in reply["message"], reply
+    t = _first_frame(view)["t"]
+    for _ in range(2000):
+        if _first_frame(view)["t"] > t:
+            break
+    else:
+        raise AssertionError("the simulated clock stopped")
+    assert view.control("gamma", 0.58)["ok"]
+
+
 # -- item 12: clean answers, never a traceback in the server ------------------------------
 def test_frame_in_live_mode_is_a_json_404_and_series_the_history(view):
     status, reply = _request(view.url, "GET", "/frame?i=0")
@@ -209,7 +224,8 @@ def test_view_reads_a_file_still_being_written_again_when_it_grows(view):
         time.sleep(0.2)
     else:
         raise AssertionError(f"the view of {path} stayed at {first} samples")
-    assert len(backend.series()["occupancy"]) == len(backend.series()["t"])
+    series = backend.series()
+    assert len(series["occupancy"]) == len(series["t"]) > first
 
 
 # -- the property: any body, a JSON answer ------------------------------------------------------

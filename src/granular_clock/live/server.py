@@ -38,7 +38,9 @@ are JSON ``{"ok": false, "message": ...}`` with HTTP 403.
 Control values are checked as the configuration checks them
 (:meth:`~granular_clock.config.SimulationConfig.replace` of the run's
 configuration, the one rule for ``gamma`` and ``alpha``), and a ``gamma`` whose
-floor temperature ``T_G = gamma m g H`` is not a finite number is refused too.
+floor temperature ``T_G = gamma m g H`` is not a finite number is refused too;
+the worker also refuses a ``gamma`` so large that the clock could no longer
+resolve a disc's flight (:func:`check_resolvable`).
 """
 
 from __future__ import annotations
@@ -110,6 +112,35 @@ def checked_change(config: Any, cmd: str, value: Any) -> Any:
         raise ValueError(f"gamma = {value:g} makes the floor temperature T_G = gamma m g H "
                          f"= {new.T_G:g}: it must be a finite number")
     return new
+
+
+#: A disc at the floor's thermal speed must take at least this many steps of the
+#: simulated clock (its ``math.ulp`` at the present time) to cross its own
+#: diameter; below it the clock no longer moves between events.
+CLOCK_STEPS = 2.0 ** 20
+
+
+def check_resolvable(config: Any, time: float) -> None:
+    """``ValueError`` unless the engine's clock at ``time`` can still resolve the
+    motion at the floor temperature of ``config``.
+
+    The lightest species at ``sqrt(T_G / m)`` crosses the smallest diameter in
+    ``tau``; when ``tau`` is under :data:`CLOCK_STEPS` steps of the clock
+    (``math.ulp(max(time, 1))``), ``t + dt == t`` and the run stops moving for
+    good (``gamma = 1e300`` at ``H = 40``: ``tau ~ 1e-151``), even after ``gamma``
+    is set back, since the discs keep their speeds.  The bound follows from the
+    clock's float64 resolution, not from a physical limit on ``gamma``.
+    """
+    mass = min(s.mass for s in config.species)
+    diameter = min(s.diameter for s in config.species)
+    speed = math.sqrt(config.T_G / mass)
+    tau = diameter / speed if speed > 0 else math.inf
+    step = math.ulp(max(abs(time), 1.0))
+    if not tau >= CLOCK_STEPS * step:
+        raise ValueError(
+            f"gamma = {config.gamma:g}: a disc at the floor's speed sqrt(T_G/m) = {speed:.3g} "
+            f"crosses its diameter in {tau:.3g}, which the clock at t = {time:.6g} cannot "
+            f"resolve (it needs >= {CLOCK_STEPS * step:.3g}): the run would stop moving")
 
 
 def check_control(message: Any, config: Any) -> dict[str, Any]:

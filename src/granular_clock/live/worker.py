@@ -13,7 +13,10 @@ commands that came in:
 ``pause`` / ``resume``
     The engine waits inside the operation (the simulated clock stops).
 ``gamma``, ``alpha``
-    Written into the engine's parameters (the thermal floor's temperature
+    Checked as the configuration checks them, and ``gamma`` also against the
+    clock (:func:`granular_clock.live.server.check_resolvable`: a floor so hot
+    that the clock could not resolve a disc's flight is refused); then
+    written into the engine's parameters (the thermal floor's temperature
     ``T_G`` from ``gamma``; the restitution coefficient); each change goes into
     the run file's history (``Run.record_change``).  Nothing the engine has
     already predicted depends on them, so the change acts from the next floor
@@ -157,6 +160,10 @@ class LiveOperation(Operation):
 
             value = number()
             new = checked_change(run.config, cmd, value)  # the configuration's rule
+            if cmd == "gamma":
+                from granular_clock.live.server import check_resolvable
+
+                check_resolvable(new, sim.time)  # the clock must still move
             if cmd == "gamma":
                 sim.fp[layout.P_TG] = new.T_G
             else:
