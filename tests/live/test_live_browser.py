@@ -270,3 +270,20 @@ def test_view_replays_a_file_with_a_time_slider(browser, tmp_path):
     finally:
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=60)
+
+
+def test_view_of_a_file_still_being_written_grows_on_the_page(browser, server, tmp_path):
+    proc, url, path = server  # the live run writes path
+    with urllib.request.urlopen(_route(url, "stream"), timeout=30) as stream:
+        _first_frame(stream)
+    viewer, view_url = _start(tmp_path, "view", str(path))
+    try:
+        browser.get(view_url)
+        _wait(browser, "window.live && window.live.series >= 1")
+        n = browser.execute_script("return window.live.points.length")
+        _wait(browser, f"window.live.points.length > {n}", timeout=120)  # read again
+    finally:
+        viewer.send_signal(signal.SIGINT)
+        viewer.wait(timeout=60)
+    assert "Traceback" not in _stderr(tmp_path)
+

@@ -247,7 +247,7 @@ _bodies = st.one_of(
 )
 
 
-@settings(max_examples=60, deadline=timedelta(seconds=15), derandomize=True,
+@settings(max_examples=150, deadline=timedelta(seconds=15), derandomize=True,
           suppress_health_check=[HealthCheck.too_slow])
 @given(body=_bodies)
 def test_any_control_body_gets_a_json_answer_with_ok(view, body):
