@@ -62,11 +62,11 @@ from granular_clock.io.atomic import fsync_path, remove_stale_temporaries, tempo
 from granular_clock.io.conventions import cf_units, stamp_conventions
 from granular_clock.io.runfile import (
     FINAL_LAYOUT,
-    SIDES,
     SNAPSHOT_LAYOUT,
     TIMESERIES_LAYOUT,
     _attach,
     _label_dimension,
+    _labels,
     _prepare_root_attrs,
     seal_static,
 )
@@ -378,14 +378,7 @@ class RunAppender:
         group.attrs["description"] = (
             "observables sampled every sample_interval of simulated time")
         scales: dict[str, h5py.Dataset] = {}  # "sample": the dataset t
-        labels = {
-            "species": ([s.name for s in config.species], "species names"),
-            "side": (list(SIDES), "box: L = left (x < W/2), R = right (x > W/2)"),
-            "compartment": ([str(k) for k in range(config.n_compartments)],
-                            "compartment, 0 = leftmost: the regions between consecutive "
-                            f"partition positions {list(config.boundaries)}"),
-            "kind": (list(event_kinds), "event kinds"),
-        }
+        labels = _labels(config, list(event_kinds))
         self._series: dict[str, h5py.Dataset] = {}
         # t first: the dimension (netCDF coordinate variable) of every series
         names = ["t", *(name for name in series if name != "t")]

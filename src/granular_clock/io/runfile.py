@@ -270,11 +270,14 @@ class RunData:
 
 
 def timeseries_dataset(timeseries: Mapping[str, Any], config: SimulationConfig, *,
-                       attrs: Mapping[str, Any] | None = None) -> xarray.Dataset:
+                       attrs: Mapping[str, Any] | None = None,
+                       observable_attrs: Mapping[str, Mapping[str, Any]] | None = None,
+                       ) -> xarray.Dataset:
     """Time series in memory (``t`` [S], the series of `TIMESERIES_LAYOUT`,
     others with the sample axis first, ``event_kinds``) as the
     `xarray.Dataset` that `open_timeseries` reads from a file (see
-    `RunData.to_xarray`)."""
+    `RunData.to_xarray` and `RunResult.to_xarray`); ``observable_attrs`` gives the
+    attributes (``units``, ``description``) of series outside the layout."""
     import xarray as xr
 
     from granular_clock.io.conventions import cf_dataset
@@ -297,7 +300,7 @@ def timeseries_dataset(timeseries: Mapping[str, Any], config: SimulationConfig, 
                          "description": TIMESERIES_LAYOUT[key][3]}
         else:
             dims = ("t", *(f"{key}_dim{k}" for k in range(1, value.ndim)))
-            var_attrs = {}
+            var_attrs = dict((observable_attrs or {}).get(key, {}))
         data[key] = xr.Variable(dims, value, var_attrs)
     dataset = xr.Dataset(data, coords=coords, attrs=dict(attrs or {}))
     units, description = TIMESERIES_LAYOUT["t"][2:]

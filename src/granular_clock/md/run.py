@@ -151,39 +151,11 @@ class RunResult:
         ``granular_clock.units.ureg``) and ``long_name`` on every variable of the layout; the other
         series with their own axes
         ``<name>_dim<k>``."""
-        import xarray as xr
+        from granular_clock.io.runfile import timeseries_dataset
 
-        from granular_clock.io.conventions import cf_dataset
-        from granular_clock.io.runfile import TIMESERIES_LAYOUT
-
-        ts = self.timeseries
-        coords: dict[str, Any] = {"t": ("t", np.asarray(ts["t"]))}
-        labels = {
-            "species": self.species_names,
-            "side": ["L", "R"],
-            "compartment": [str(k) for k in range(self.config.n_compartments)],
-            "kind": list(ts.get("event_kinds") or ()),
-        }
-        data = {}
-        for key, value in ts.items():
-            if key in ("t", "event_kinds"):
-                continue
-            value = np.asarray(value)
-            if key in TIMESERIES_LAYOUT:
-                dims = ("t", *TIMESERIES_LAYOUT[key][0][1:])
-                attrs = {"units": TIMESERIES_LAYOUT[key][2],
-                         "description": TIMESERIES_LAYOUT[key][3]}
-            else:
-                dims = ("t", *(f"{key}_dim{k}" for k in range(1, value.ndim)))
-                attrs = dict(self.observable_attrs.get(key, {}))
-            for dim in dims[1:]:
-                if dim in labels:
-                    coords[dim] = labels[dim]
-            data[key] = xr.Variable(dims, value, attrs)
-        units, description = TIMESERIES_LAYOUT["t"][2:]
-        dataset = xr.Dataset(data, coords=coords, attrs={"config": self.config.to_json()})
-        dataset["t"].attrs.update(units=units, description=description)
-        return cf_dataset(dataset)
+        return timeseries_dataset(self.timeseries, self.config,
+                                  attrs={"config": self.config.to_json()},
+                                  observable_attrs=self.observable_attrs)
 
     def _repr_html_(self) -> str:
         from granular_clock.notebook import run_html
