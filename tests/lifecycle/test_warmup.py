@@ -149,3 +149,20 @@ def test_a_run_bounded_by_collisions_logs_its_collision_goal(monkeypatch, caplog
     assert lines, "no log line"
     assert "/ -" not in lines[0], lines
     assert "10,100 / 50,000 collisions" in lines[0], lines
+
+
+def test_a_run_over_before_its_first_line_logs_one_when_it_ends(monkeypatch, caplog):
+    """A batch run shorter than the log interval after its first call (a warm cache,
+    a small system) logged nothing at all: it logs its one line at the end."""
+    clock = _Clock()
+    monkeypatch.setattr(commands.time, "perf_counter", clock)
+    progress = commands.LogProgress(SimulationConfig(duration=100.0), interval=10.0)
+    with caplog.at_level(logging.INFO, logger="granular_clock.progress"):
+        for wall, t, collisions in [(1.0, 0.1, 100), (1.5, 50.0, 600)]:
+            clock.now = wall
+            progress(t, collisions)
+        clock.now = 2.0
+        progress.close()
+    lines = [r.getMessage() for r in caplog.records if r.name == "granular_clock.progress"]
+    assert len(lines) == 1, lines
+    assert lines[0].startswith("t = 50 / 100, 600 collisions, 500 collisions/s"), lines

@@ -174,7 +174,11 @@ def test_a_gamma_whose_speeds_the_clock_cannot_resolve_is_refused(view):
     # speed crosses its diameter in ~1e-151: the clock would never move again
     assert view.control("resume")["ok"]
     status, reply = _request(view.url, "POST", "/control", b'{"cmd": "gamma", "value": 1e300}')
-    assert status == 400 and reply["ok"] is False and "resolve" in reply["message"], reply
+    # refused by the configuration's own check (a flight time below the clock's
+    # resolution: "could not advance") or, past it, by the live view's ("resolve")
+    message = reply["message"]
+    assert status == 400 and reply["ok"] is False, reply
+    assert "resolve" in message or "could not advance" in message, reply
     t = _first_frame(view)["t"]
     for _ in range(2000):
         if _first_frame(view)["t"] > t:

@@ -277,7 +277,8 @@ class LogProgress:
 
     The rate and the ETA are measured from the end of the first call into the compiled loop (which
     compiles the kernels, or loads them from numba's cache), and the first line comes ``interval``
-    seconds after it, so no line counts the compilation. Each line shows the run's bounds:
+    seconds after it, so no line counts the compilation; a run over sooner logs its one line
+    when it ends. Each line shows the run's bounds:
     ``t = 12.5 / 200`` for a duration, ``1,234 / 10,000 collisions`` for a collision count (both
     when the run has both).
     """
@@ -291,9 +292,12 @@ class LogProgress:
         self.interval = interval
         self.start: tuple[float, float, int] | None = None
         self.last = math.nan
+        self.latest: tuple[float, int] | None = None
+        self.logged = 0
 
     def __call__(self, t: float, collisions: int) -> None:
         now = time.perf_counter()
+        self.latest = (t, collisions)
         if self.start is None:  # the end of the first call: compiled from here on
             self.start = (now, t, collisions)
             self.last = now
@@ -301,6 +305,10 @@ class LogProgress:
         if now - self.last < self.interval:
             return
         self.last = now
+        self._line(now, t, collisions)
+
+    def _line(self, now: float, t: float, collisions: int) -> None:
+        assert self.start is not None
         wall0, t0, c0 = self.start
         elapsed = max(now - wall0, 1e-9)
         rate = (collisions - c0) / elapsed
@@ -315,11 +323,15 @@ class LogProgress:
         where += f", {collisions:,}"
         if self.config.collisions is not None:
             where += f" / {self.config.collisions:,}"
+        self.logged += 1
         self.log.info("%s collisions, %.0f collisions/s, ETA %s", where, rate,
                       _duration_text(eta))
 
     def close(self) -> None:
-        pass
+        """A run over before its first line (shorter than ``interval`` after its first
+        call) still logs one, where it ended: a batch log is never silent."""
+        if self.logged == 0 and self.start is not None and self.latest is not None:
+            self._line(time.perf_counter(), *self.latest)
 
 
 class RateMeter:
