@@ -23,6 +23,10 @@ VIBRATING = {"floor": "vibrating", "floor_amplitude": 1.0, "floor_frequency": 1.
         ({"gamma": 1e290}, "flight"),
         ({"g": 1e290}, "flight"),
         ({"duration": 1e300, "gamma": 1e12}, "flight"),
+        # a floor so cold that a disc it sends off lands within the clock's step
+        # (the run stopped at t = 0.17 and spun there)
+        ({"gamma": 1e-100, "duration": 5.0}, "lands again"),
+        ({"gamma": 1e-320}, "lands again"),
         ({"W": 1e308}, "W = 1e+308"),
         ({"H": 1e308}, "H = 1e+308"),
         ({"W": 1e7}, "float resolution"),
@@ -68,6 +72,8 @@ def test_a_species_count_beyond_int64_is_refused():
         {**VIBRATING, "floor_amplitude": 20.0, "floor_frequency": 0.3},
         {**VIBRATING, "floor_amplitude": 0.0, "floor_frequency": 0.0},
         {"g": 0.0, "floor": "elastic"},
+        {"g": 0.0},
+        {"gamma": 1e-12, "duration": 5.0},  # cold, but its bounces resolve
     ],
 )
 def test_ordinary_and_merely_large_values_are_accepted(changes):

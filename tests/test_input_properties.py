@@ -18,7 +18,9 @@ from granular_clock.errors import UserInputError
 from granular_clock.io.preflight import size_warning
 from granular_clock.md.commands import config_from_args
 
-FAST = settings(max_examples=150, deadline=2000,
+# derandomized: the same examples on every run (a failure is reproducible, CI is not a
+# lottery); the deadline bounds each example generously for a busy 2-core machine
+FAST = settings(max_examples=150, deadline=10_000, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 #: Numbers where the seams are: overflow, float resolution, int64, signs, zero.
@@ -137,7 +139,7 @@ TINY = ["--n-small", "20", "--n-big", "4", "--size-ratio", "3", "--W", "24", "--
         "--quiet"]
 
 
-@settings(max_examples=6, deadline=None,
+@settings(max_examples=6, deadline=None, derandomize=True,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(gamma=st.sampled_from(["0.01", "0.58", "5", "1e4", "1e308", "-1"]),
        alpha=st.sampled_from(["0.5", "1", "0.95", "1.5"]),

@@ -419,6 +419,17 @@ class SimulationConfig:
                 + f"), is below the float resolution of a run to {what} ({step:.3g}): the "
                 "run could not advance; use a smaller gamma, g, floor_frequency or duration"
             )
+        if self.floor == "thermal" and self.g > 0:
+            # a disc the hot floor sends off at sqrt(T_G/m) flies 2 v / g before it
+            # lands again: a floor so cold that this is below the clock's resolution
+            # leaves the discs it touches bouncing on the spot (t + dt == t)
+            bounce = 2.0 * math.sqrt(t_g / m_max) / self.g
+            if not bounce >= FLIGHT_STEPS * step:
+                raise UserInputError(
+                    f"gamma = {self.gamma:g}: a disc leaving the thermal floor at its speed "
+                    f"sqrt(T_G/m) = {math.sqrt(t_g / m_max):.3g} lands again after "
+                    f"{bounce:.3g}, below the float resolution of a run to t = {end:g} "
+                    f"({step:.3g}): the run could not advance; use a larger gamma")
         if f > 0 and 1.0 / f < FLIGHT_STEPS * step:
             raise UserInputError(
                 f"floor_frequency = {f:g}: the plate's period {1 / f:.3g} is below the float "

@@ -18,3 +18,9 @@ class FileFormatError(UserInputError):
 class OutputError(UserInputError):
     """An output that cannot be written (a full disk, a file system gone read-only):
     one clear line and exit status 2; what was written before is kept."""
+
+
+class DamagedFileError(FileFormatError):
+    """A run file of ours whose stored configuration, species or layout do not match
+    their checksum: refused by every reader, and never taken for a torn first write
+    that a sweep may start again."""

@@ -4,6 +4,7 @@ import json
 
 import numpy as np
 import pytest
+from cli_checks import check_plot_refusals
 
 from granular_clock.analysis.synthetic import clock_signal
 from granular_clock.cli import main
@@ -71,3 +72,9 @@ def test_missing_file_is_exit_2_and_one_line(tmp_path, capsys):
 def test_t_min_past_the_end_is_exit_2(run_file, capsys):
     assert main(["analyze", str(run_file), "--t-min", "1e9"]) == 2
     assert "t_min" in capsys.readouterr().err
+
+
+
+def test_a_plot_that_cannot_be_written_or_exists_is_one_line_before_any_work(
+        run_file, tmp_path, capsys):
+    check_plot_refusals("analyze", run_file, tmp_path, capsys)

@@ -214,3 +214,9 @@ def test_compare_writes_the_table_and_figure(run_file, tmp_path, capsys):
     assert rows[0]["fit"]["A"] > 0
     assert (out / "model_from_rates.csv").read_text().count("\n") == 2
     assert (out / "model_from_rates.png").stat().st_size > 10_000
+
+
+def test_fluxes_plot_that_cannot_be_written_or_exists_is_one_line(run_file, tmp_path, capsys):
+    from cli_checks import check_plot_refusals
+
+    check_plot_refusals("fluxes", run_file, tmp_path, capsys)

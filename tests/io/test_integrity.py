@@ -204,3 +204,47 @@ def test_good_files_read_without_a_warning_killed_resumed_and_forked(tmp_path, c
                 assert f.attrs["format_version"] == 3
     assert not [r for r in caplog.records if "checksum" in r.getMessage()]
     np.testing.assert_array_equal(read_run(path).final["x"], read_run(fork).final["x"])
+
+
+# -- a damaged file is never taken for a torn first write (review of the seams work) ------
+
+def test_run_or_read_refuses_a_damaged_file_instead_of_running_over_it(tmp_path):
+    """Sweeps and ``reproduce`` pick up their files with ``run_or_read``, which starts
+    a torn first write again: a damaged file of ours must be refused, not replaced."""
+    from granular_clock.errors import DamagedFileError
+    from granular_clock.md.run import file_state, run_or_read
+
+    config = CONFIG.replace(duration=2.0, snapshot_interval=None)
+    path = tmp_path / "point.h5"
+    run_or_read(config, path)
+    _rewrite(path, lambda f: f["final/mass"].__setitem__(0, 2.0))
+    inode = path.stat().st_ino
+    with pytest.raises(DamagedFileError, match="damaged"):
+        file_state(path, config)
+    with pytest.raises(DamagedFileError, match="damaged"):
+        run_or_read(config, path)
+    assert path.stat().st_ino == inode
+    with h5py.File(path, "r") as f:
+        assert f["final/mass"][0] == 2.0  # the damaged file is still there, untouched
+
+
+def test_a_lowered_format_version_does_not_turn_the_check_off(good, tmp_path, capsys):
+    """gamma damaged in both its copies, and format_version set to 2 (whose files have
+    no checksum and are read with a warning): the file still carries the checksum of
+    version 3, so it is refused, and a fork cannot re-seal the damage."""
+    path = tmp_path / "lowered.h5"
+    shutil.copy(good, path)
+
+    def edit(f):
+        f.attrs.modify("config", f.attrs["config"].replace('"gamma": 0.58', '"gamma": 0.9'))
+        f.attrs.modify("gamma", 0.9)
+        f.attrs.modify("format_version", 2)
+
+    _rewrite(path, edit)
+    with pytest.raises(FileFormatError, match="damaged"):
+        read_run(path)
+    fork = tmp_path / "fork.h5"
+    status = main(["simulate", "--resume", str(path), "--out", str(fork), "--duration", "9"])
+    err = capsys.readouterr().err
+    assert status == 2 and "damaged" in err, err
+    assert not fork.exists()

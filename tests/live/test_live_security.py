@@ -15,6 +15,7 @@ import http.client
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -374,3 +375,45 @@ def test_serving_beyond_loopback_warns(tmp_path):
         _ctrl_c(proc)
         proc.wait(timeout=120)
     assert "Traceback" not in _stderr(tmp_path)
+
+
+def test_a_gamma_so_small_that_the_floor_bounces_are_unresolved_is_refused(view):
+    """gamma = 1e-100 was accepted and froze the run (t stayed put for good): a disc
+    the floor sends off at sqrt(T_G/m) ~ 1e-50 lands again within one step of the
+    clock."""
+    assert view.control("resume")["ok"]
+    status, reply = _request(view.url, "POST", "/control", b'{"cmd": "gamma", "value": 1e-100}')
+    assert status == 400 and reply["ok"] is False, reply
+    assert "lands again" in reply["message"], reply
+    t = _first_frame(view)["t"]
+    for _ in range(2000):
+        if _first_frame(view)["t"] > t:
+            break
+    else:
+        raise AssertionError("the simulated clock stopped")
+
+
+def _ipv6_loopback() -> bool:
+    try:
+        with socket.socket(socket.AF_INET6, socket.SOCK_STREAM) as s:
+            s.bind(("::1", 0))
+        return True
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not _ipv6_loopback(), reason="this machine has no IPv6 loopback")
+def test_the_ipv6_loopback_is_served():
+    """``--host ::1`` was listed among the loopback names but the server was IPv4
+    only: "Address family for hostname not supported"."""
+    from granular_clock.live.server import LiveServer, serve_in_thread
+
+    server = LiveServer(0, backend=None, info={"mode": "view"}, host="::1")
+    serve_in_thread(server)
+    try:
+        assert server.url.startswith("http://[::1]:"), server.url
+        status, reply = _request(server.url, "GET", "/info")
+        assert status == 200 and reply["mode"] == "view", reply
+    finally:
+        server.shutdown()
+        server.server_close()

@@ -28,6 +28,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--plot", default=None, metavar="FILE", help="save a figure of signal and spectra"
     )
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing --plot file")
     parser.set_defaults(handler=analyze_command)
 
 
@@ -129,7 +131,10 @@ def analyze_command(args: argparse.Namespace) -> int:
     """Handler of ``granular-clock analyze``."""
     from granular_clock.analysis.runs import analyze
     from granular_clock.io import read_run
+    from granular_clock.io.preflight import check_plot
 
+    if args.plot is not None:  # checked before any work: one line, nothing replaced
+        check_plot(args.plot, overwrite=args.overwrite)
     run = read_run(args.run)
     series = run.timeseries
     result = analyze(run, t_min=args.t_min)

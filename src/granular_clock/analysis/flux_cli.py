@@ -44,6 +44,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", default=None, metavar="FILE",
                         help="save the measured rate surfaces beside the fitted model's")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing --plot file")
     parser.add_argument("--compare", action="store_true",
                         help="fit each run on its own and set the fitted model's regime, "
                              "period and phase lag beside the run's (a sweep's files)")
@@ -141,6 +143,10 @@ def fluxes_command(args: argparse.Namespace) -> int:
         from granular_clock.errors import UserInputError
 
         raise UserInputError("--out goes with --compare (use --plot FILE for one figure)")
+    if args.plot is not None:  # checked before any work: one line, nothing replaced
+        from granular_clock.io.preflight import check_plot
+
+        check_plot(args.plot, overwrite=args.overwrite)
     out = measure(args.runs, t_min=args.t_min, bins=args.bins, sigma_bins=args.sigma_bins,
                   blocks=args.blocks, bootstrap=args.bootstrap,
                   segregation=not args.no_segregation, seed=args.seed)

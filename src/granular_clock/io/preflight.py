@@ -9,7 +9,7 @@ collision, never a traceback at the first checkpoint.
 its whole life: a second process writing the same file is refused (see ``docs/files.md``).
 
 [`size_warning`][granular_clock.io.preflight.size_warning] is the one line a run projected above a
-few GB (or above [`WARN_ROWS`][granular_clock.io.preflight.WARN_ROWS] rows) prints before it
+few GB (or above `WARN_ROWS` rows) prints before it
 starts, and then goes on.
 """
 

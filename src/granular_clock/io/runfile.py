@@ -50,7 +50,7 @@ import numpy as np
 
 from granular_clock import __version__
 from granular_clock.config import SimulationConfig
-from granular_clock.errors import FileFormatError
+from granular_clock.errors import DamagedFileError, FileFormatError
 from granular_clock.io.atomic import atomic_write
 from granular_clock.io.conventions import SNAPSHOT_CONSTANTS, stamp_conventions
 
@@ -776,6 +776,18 @@ def static_crc(f: h5py.File) -> int:
     return crc
 
 
+def _sealed(f: h5py.File) -> bool:
+    """Whether ``f`` carries what only files of `STATIC_CRC_FORMAT_VERSION` and later
+    have: the root attributes ``static_crc`` or ``checksum_covers``, or a commit
+    record with the ``static_crc`` field."""
+    from granular_clock.io.appender import COMMIT_FIELDS
+
+    if "static_crc" in f.attrs or "checksum_covers" in f.attrs:
+        return True
+    record = f.get("checkpoint/commit")
+    return record is not None and record.shape == (len(COMMIT_FIELDS),)
+
+
 #: Paths already warned about by `_check_static` (one warning a file).
 _WARNED: set[str] = set()
 
@@ -784,6 +796,11 @@ def _check_static(f: h5py.File, path: Path) -> None:
     """Refuse a file whose static pieces do not match their checksum; warn once
     about a file of a version before the checksum (it cannot be checked)."""
     version = _decode(f.attrs.get("format_version"))
+    if version < STATIC_CRC_FORMAT_VERSION and _sealed(f):
+        # a version lowered by hand (or by damage) would turn the check off
+        raise DamagedFileError(
+            f"run file '{path}' is damaged: it says format_version {version}, older than "
+            f"the checksum of its configuration, but carries that checksum")
     if version < STATIC_CRC_FORMAT_VERSION:
         key = str(path.resolve())
         if key not in _WARNED:
@@ -801,15 +818,15 @@ def _check_static(f: h5py.File, path: Path) -> None:
         expected = (int(commit["static_crc"]) if commit is not None
                     else int(_decode(f.attrs["static_crc"])))
     except (KeyError, ValueError, TypeError, OSError, RuntimeError) as exc:
-        raise FileFormatError(f"run file '{path}' is damaged: no good checksum of its "
-                              f"configuration ({exc})") from exc
+        raise DamagedFileError(f"run file '{path}' is damaged: no good checksum of its "
+                               f"configuration ({exc})") from exc
     try:
         actual = static_crc(f)
     except (KeyError, ValueError, TypeError, OSError, RuntimeError) as exc:
-        raise FileFormatError(f"run file '{path}' is damaged: its configuration cannot "
-                              f"be checked against its checksum ({exc})") from exc
+        raise DamagedFileError(f"run file '{path}' is damaged: its configuration cannot "
+                               f"be checked against its checksum ({exc})") from exc
     if actual != expected:
-        raise FileFormatError(
+        raise DamagedFileError(
             f"run file '{path}' is damaged: its configuration, species or layout do not "
             "match their checksum (static_crc)")
 

@@ -112,6 +112,9 @@ class LiveBackend:
         # the worker ignores Ctrl-C (it is sent to the whole process group, and the
         # worker would print a traceback): the server ends it with a quit command
         # (an ignored SIGINT is inherited through exec, and Python keeps it ignored)
+        if threading.current_thread() is not threading.main_thread():
+            self.process.start()  # (signals are the main thread's: a LiveView made
+            return                # in another thread starts its worker as it is)
         old = signal.signal(signal.SIGINT, signal.SIG_IGN)
         try:
             self.process.start()

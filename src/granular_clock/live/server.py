@@ -141,6 +141,15 @@ def check_resolvable(config: Any, time: float) -> None:
             f"gamma = {config.gamma:g}: a disc at the floor's speed sqrt(T_G/m) = {speed:.3g} "
             f"crosses its diameter in {tau:.3g}, which the clock at t = {time:.6g} cannot "
             f"resolve (it needs >= {CLOCK_STEPS * step:.3g}): the run would stop moving")
+    # and a floor so cold that the heaviest disc it sends off lands again within the
+    # clock's resolution: it bounces on the spot (gamma = 1e-100)
+    slow = math.sqrt(config.T_G / max(s.mass for s in config.species))
+    bounce = 2.0 * slow / config.g if config.g > 0 else math.inf
+    if config.floor == "thermal" and not bounce >= CLOCK_STEPS * step:
+        raise ValueError(
+            f"gamma = {config.gamma:g}: a disc leaving the floor at sqrt(T_G/m) = {slow:.3g} "
+            f"lands again after {bounce:.3g}, which the clock at t = {time:.6g} cannot "
+            f"resolve (it needs >= {CLOCK_STEPS * step:.3g}): the run would stop moving")
 
 
 def check_control(message: Any, config: Any) -> dict[str, Any]:
@@ -287,6 +296,9 @@ class LiveServer(ThreadingHTTPServer):
 
     def __init__(self, port: int, backend: Any, info: dict[str, Any],
                  host: str = "127.0.0.1", config: Any = None) -> None:
+        if ":" in host.strip("[]"):  # an IPv6 address (::1, ::): a socket of that family
+            self.address_family = socket.AF_INET6
+            host = host.strip("[]")
         super().__init__((host, port), _Handler)
         self.backend = backend
         self.info = info
@@ -302,6 +314,8 @@ class LiveServer(ThreadingHTTPServer):
         host, port = self.server_address[:2]
         if isinstance(host, bytes):  # typeshed allows bytes; an AF_INET server has str
             host = host.decode()
+        if ":" in host:
+            host = f"[{host}]"
         return f"http://{host}:{port}/"
 
     @property

@@ -31,9 +31,11 @@ def empty_record() -> dict[str, np.ndarray]:
 
 
 def sort_record(record: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """The record sorted by time (stable: a disc's crossings of one flight keep
-    their order)."""
-    order = np.argsort(record["t"], kind="stable")
+    """The record sorted by time, then disc and the compartment left (so that rows at
+    one exact time come in one order however the run was cut into calls and
+    sessions); stable: a disc's crossings of one flight keep their order."""
+    order = np.lexsort((np.asarray(record["from"]), np.asarray(record["disc"]),
+                        np.asarray(record["t"])))
     return {k: np.asarray(record[k])[order] for k in CROSSING_KEYS}
 
 

@@ -34,7 +34,7 @@ import numpy as np
 
 from granular_clock import __version__
 from granular_clock.config import SimulationConfig
-from granular_clock.errors import FileFormatError, OutputError, UserInputError
+from granular_clock.errors import DamagedFileError, FileFormatError, OutputError, UserInputError
 from granular_clock.md.crossings import rows_to_commit
 from granular_clock.md.simulation import (
     EVENT_KINDS,
@@ -1008,7 +1008,8 @@ def file_state(path: Path, config: SimulationConfig) -> str:
     """``"complete"``, ``"checkpoint"`` or ``"missing"`` for a planned run file.
 
     A torn or unreadable file (the first write of a killed run) counts as
-    missing; a file of another configuration is refused
+    missing; a damaged one (its configuration off its checksum:
+    `granular_clock.errors.DamagedFileError`) and a file of another configuration are refused
     ([`UserInputError`][granular_clock.errors.UserInputError]), never overwritten.
     """
     if not path.exists():
@@ -1018,6 +1019,8 @@ def file_state(path: Path, config: SimulationConfig) -> str:
     try:
         attrs = read_root_attrs(path)
         saved = SimulationConfig.from_json(attrs["config"])
+    except DamagedFileError:
+        raise  # ours, and damaged: refused, never started again over it
     except (FileFormatError, OSError, KeyError, ValueError):
         return "missing"
     a = {k: v for k, v in saved.to_dict().items() if k not in IGNORED_WHEN_PICKING_UP}
@@ -1036,6 +1039,8 @@ def file_state(path: Path, config: SimulationConfig) -> str:
     try:
         with _open(path) as f:
             commit = read_commit(f)
+    except DamagedFileError:
+        raise
     except (FileFormatError, OSError, ValueError):
         return "missing"
     if commit is not None and commit["complete"]:
