@@ -174,8 +174,12 @@ def write_comparison(rows: list[dict[str, Any]], out: str | Path) -> None:
 
 def plot_comparison(rows: list[dict[str, Any]], path: str | Path | None = None):
     """Fitted ``A``, ``R``, ``lam`` against ``gamma`` (bootstrap error bars), and the
-    period and phase lag of the simulation beside the fitted model's."""
+    period and phase lag of the simulation beside the fitted model's.  Where the fitted
+    model has no cycle at any ``gamma`` (homogeneous everywhere: no period, no lag) it
+    gets no line and no legend entry; the panel's title says so."""
     import matplotlib.pyplot as plt
+
+    from granular_clock.plots.style import PERIOD
 
     rows = sorted(rows, key=lambda r: r["gamma"])
     g = np.array([r["gamma"] for r in rows])
@@ -200,11 +204,16 @@ def plot_comparison(rows: list[dict[str, Any]], path: str | Path | None = None):
     for ax, key, title in ((axes[2], "period", "period (simulation time)"),
                            (axes[3], "phase_lag_cycles", "phase lag of the big discs (cycles)")):
         ax.plot(g, col("simulation", key), "o-", label="simulation")
-        ax.plot(g, col("model", key), "s--", label="fitted model")
+        model = col("model", key)
+        if np.any(np.isfinite(model)):
+            ax.plot(g, model, "s--", label="fitted model")
+        else:  # no legend entry for a line with nothing drawn: say it in the title
+            title += "\nfitted model: no cycle at any gamma"
         ax.set_title(title)
         ax.legend(frameon=False)
+    axes[2].set_ylabel(PERIOD)
     for ax in axes:
-        ax.set_xlabel("gamma")
+        ax.set_xlabel(r"$\gamma$")
     escapes = [r["fit"]["escapes"] for r in rows]
     fig.suptitle(f"{len(rows)} runs, one a gamma; {min(escapes)}-{max(escapes)} escapes a run; "
                  "error bars: bootstrap over time blocks", fontsize=10)

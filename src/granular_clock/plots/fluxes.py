@@ -20,6 +20,7 @@ def plot_rate_surfaces(table: Any, fit: Any, *, path: str | Path | None = None,
     from matplotlib.colors import LogNorm
 
     from granular_clock.analysis.flux_cli import model_surface
+    from granular_clock.plots.style import log_axis, log_colorbar
 
     model = model_surface(table, fit)
     n_species = min(table.rate.shape[0], 2)
@@ -53,13 +54,14 @@ def plot_rate_surfaces(table: Any, fit: Any, *, path: str | Path | None = None,
             lo = float(min(predicted[s][good].min(), table.rate[s, ..., 0][good].min()))
             hi = float(max(predicted[s][good].max(), table.rate[s, ..., 0][good].max()))
             ax.plot([lo, hi], [lo, hi], color="0.5", lw=0.8, ls="--")
-            ax.set_xscale("log")
-            ax.set_yscale("log")
+            log_axis(ax, "both")  # ticks 1, 2, 5 x 10^k: the default's labels overlap
         ax.set_xlabel("model rate")
         ax.set_ylabel("measured rate")
         ax.set_title(f"{name}: measured against model")
     if image is not None:
-        fig.colorbar(image, ax=axes[:, :2].ravel().tolist(), label="escape rate per disc")
+        bar = fig.colorbar(image, ax=axes[:, :2].ravel().tolist(), label="escape rate per disc")
+        if norm is not None:
+            log_colorbar(bar)
     fig.suptitle(f"escape rates: {int(table.escapes.sum())} escapes; fit A = {fit.A:.3g}, "
                  f"R = {fit.R:.3g}, k0 = {fit.k0:.3g}, beta = {fit.beta:.3g}")
     if path is not None:

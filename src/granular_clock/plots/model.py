@@ -121,7 +121,8 @@ def plot_cycle_periods(diagram: Any, ax: Any = None) -> Any:
 
 def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
     """Two-parameter curves over the raster phase diagram (regimes from the Fig. 1a start),
-    codimension-two points as black diamonds; ``lam`` on a log axis."""
+    codimension-two points as black diamonds, their names stacked in the lower right corner
+    with a line to each (highest ``A`` on top); ``lam`` on a log axis."""
     from matplotlib.colors import ListedColormap
 
     ax = _axes(ax)
@@ -150,11 +151,26 @@ def plot_two_parameter(diagram: Any, ax: Any = None) -> Any:
                                   ("C7:", c.kind))
         if c.q:
             ax.plot(c.q, c.A, style, lw=1.6, label=label)
-    for pt in diagram.codim2:
+    # the codimension-two points' names stacked in the lower right corner, 9 points apart,
+    # each with a leader line to its diamond: at the points themselves (a few 1e-4 apart
+    # near the Bogdanov-Takens point) the names overlapped
+    from matplotlib.transforms import offset_copy
+
+    order = sorted(diagram.codim2, key=lambda pt: (-pt["A"], pt["q"]))
+    for i, pt in enumerate(order):
         ax.plot([pt["q"]], [pt["A"]], "kD", ms=5)
-        ax.annotate("/".join(pt["curves"]), (pt["q"], pt["A"]), fontsize=6)
+        place = offset_copy(ax.transAxes, fig=ax.figure, y=9.0 * (len(order) - 1 - i),
+                            units="points")
+        ax.annotate("/".join(pt["curves"]), (pt["q"], pt["A"]), xytext=(0.98, 0.02),
+                    textcoords=place, ha="right", va="bottom", fontsize=6,
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
+                          "alpha": 0.8},
+                    arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.3",
+                                "shrinkA": 0, "shrinkB": 3})
     if diagram.parameter == "lam":
-        ax.set_xscale("log")
+        from granular_clock.plots.style import log_axis
+
+        log_axis(ax, "x")  # ticks 1, 2, 5 x 10^k: the default's labels overlap
     fixed = ", ".join(f"{k}={v:g}" for k, v in diagram.fixed.items())
     ax.set_xlabel(diagram.parameter)
     ax.set_ylabel("A")

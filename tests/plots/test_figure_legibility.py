@@ -1,0 +1,132 @@
+"""Figures of the docs drawn on small synthetic data: no two tick labels (or
+annotations) overlap, every legend entry stands for something drawn."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+from figure_checks import empty_legend_entries, overlapping_texts
+
+from granular_clock.analysis.fluxes import RateTable, model_rate
+from granular_clock.plots import style
+
+
+def rate_table(bins: int = 6) -> RateTable:
+    """Two species' rates over ``(n, m)`` bins: the model's law at A = 3.6, R = 5.2
+    with 20 % scatter, bins with n + m > 1.3 never visited (as in a run)."""
+    rng = np.random.default_rng(3)
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    mid = 0.5 * (edges[1:] + edges[:-1])
+    n, m = np.meshgrid(mid, mid, indexing="ij")
+    shape = (2, bins, bins, 1)
+    rate = np.empty(shape)
+    for s in range(2):
+        rate[s, ..., 0] = model_rate(n, m, np.full_like(n, 0.2), s, 3.6, 5.2, 0.0103)
+    rate *= 1 + 0.2 * rng.standard_normal(shape)
+    visited = np.broadcast_to((n + m <= 1.3)[None, ..., None], shape)
+    exposure = np.where(visited, 1e4, 0.0)
+    escapes = np.where(visited, 200, 0).astype(np.int64)
+    rate = np.where(visited, rate, np.nan)
+    mean = np.broadcast_to(n[None, ..., None], shape).copy()
+    return RateTable(rate=rate, error=0.05 * rate, escapes=escapes, exposure=exposure,
+                     n_edges=edges, m_edges=edges, sigma_edges=np.array([-1.0, 1.0]),
+                     mean_n=mean, mean_m=np.broadcast_to(m[None, ..., None], shape).copy(),
+                     mean_sigma=np.full(shape, 0.11), species_names=["small", "big"])
+
+
+def test_rate_surfaces_log_tick_labels_do_not_overlap():
+    from granular_clock.plots.fluxes import plot_rate_surfaces
+
+    fit = SimpleNamespace(A=3.6, R=5.2, k0=0.0103, beta=1.8)
+    fig = plot_rate_surfaces(rate_table(), fit)
+    assert overlapping_texts(fig) == []
+
+
+def comparison_rows(model_cycles: bool) -> list[dict]:
+    """Six gammas; the fitted model homogeneous at each (no period, no lag) unless
+    ``model_cycles``."""
+    rows = []
+    for k, g in enumerate((0.4, 0.48, 0.58, 0.7, 0.85, 0.95)):
+        model = {"A_threshold": 3.0 - k * 0.1, "regime": "homogeneous", "period": None,
+                 "phase_lag_cycles": None}
+        if model_cycles:
+            model.update(regime="periodic", period=2000.0 - 100 * k, phase_lag_cycles=-0.2)
+        rows.append({"path": f"g{g}.h5", "gamma": g,
+                     "fit": {"A": 4.0, "R": 6.0 - k * 0.3, "k0": 0.01, "beta": 1.8,
+                             "lam": 0.25 + 0.03 * k, "escapes": 150000 + k,
+                             "errors": {"A": 0.2, "R": 0.3, "lam": 0.01}},
+                     "simulation": {"regime": "periodic", "period": 5000.0 / (1 + 2 * k),
+                                    "phase_lag_cycles": -0.24 + 0.03 * k},
+                     "model": model})
+    return rows
+
+
+@pytest.mark.parametrize("model_cycles", [False, True])
+def test_model_comparison_has_no_empty_legend_entries(model_cycles):
+    from granular_clock.analysis.bridge import plot_comparison
+
+    fig = plot_comparison(comparison_rows(model_cycles))
+    assert empty_legend_entries(fig) == []
+    labels = [t.get_text() for ax in fig.axes if ax.get_legend()
+              for t in ax.get_legend().get_texts()]
+    assert ("fitted model" in labels) == model_cycles
+    assert overlapping_texts(fig) == []
+
+
+def two_parameter_diagram():
+    """Curves in (R, A) as ``granular-clock model curves`` finds them at lam = 0.1, with
+    three codimension-two points within 0.1 in R of each other."""
+    R = np.linspace(0.5, 6.0, 23)
+    pitch = (7 * R + 23) / 26
+    upper = R >= 2.145
+    curves = [
+        SimpleNamespace(kind="pitchfork-symmetric", q=R.tolist(), A=pitch.tolist()),
+        SimpleNamespace(kind="hopf-symmetric", q=R[upper].tolist(),
+                        A=(1.462 + 0.5 * (R[upper] - 2.145)).tolist()),
+        SimpleNamespace(kind="hopf-asymmetric", q=R[R >= 2.25].tolist(),
+                        A=(1.47 + 0.25 * (R[R >= 2.25] - 2.25)).tolist()),
+        SimpleNamespace(kind="LPC", q=R[upper].tolist(),
+                        A=(1.462 + 0.249 * (R[upper] - 2.145)).tolist()),
+    ]
+    codim2 = [
+        {"q": 2.144907, "A": 1.462090, "curves": ["hopf-symmetric", "pitchfork-symmetric"]},
+        {"q": 2.145020, "A": 1.4620939, "curves": ["LPC", "vanishing cycle"]},
+        {"q": 2.25, "A": 1.47, "curves": ["hopf-asymmetric", "end"]},
+        {"q": 2.25, "A": 1.4808, "curves": ["asymmetric", "pitchfork-symmetric"]},
+    ]
+    return SimpleNamespace(raster=None, curves=curves, codim2=codim2, parameter="R",
+                           fixed={"lam": 0.1})
+
+
+def test_two_parameter_curves_codimension_two_labels_do_not_overlap():
+    import matplotlib.pyplot as plt
+
+    from granular_clock.plots.model import plot_two_parameter
+
+    fig, ax = plt.subplots(figsize=(7.2, 5.0), constrained_layout=True)
+    plot_two_parameter(two_parameter_diagram(), ax)
+    assert overlapping_texts(fig) == []
+    assert empty_legend_entries(fig) == []
+    # every codimension-two point is still named on the figure
+    shown = " ".join(t.get_text() for t in ax.texts)
+    for name in ("hopf-symmetric/pitchfork-symmetric", "LPC/vanishing cycle",
+                 "hopf-asymmetric/end"):
+        assert name in shown
+
+
+@pytest.mark.parametrize("lo, hi", [(0.12, 1.5), (1.3e-3, 2.2e-2), (0.3, 0.8), (1e-6, 10.0),
+                                    (0.45, 0.55), (2.0, 2.5)])
+def test_log_axis_ticks_stay_few_and_readable(lo, hi):
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(3.0, 2.5), constrained_layout=True)
+    ax.plot([lo, hi], [lo, hi], "o")
+    ax.set_xlim(lo, hi)
+    ax.set_ylim(lo, hi)
+    style.log_axis(ax, "both")
+    ticks = [t for t in ax.get_xticks() if lo <= t <= hi]
+    assert 1 <= len(ticks) <= 6
+    assert ax.get_xlim() == pytest.approx((lo, hi))
+    assert overlapping_texts(fig) == []
