@@ -20,9 +20,9 @@ import argparse
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import FIGURES, record, write_json  # noqa: E402
+from _figures import eggers_figure  # noqa: E402
 
 from granular_clock.config import Partition, SimulationConfig, Species  # noqa: E402
 from granular_clock.md.simulation import Simulation  # noqa: E402
@@ -59,23 +59,8 @@ def main() -> None:
                      "cpu_seconds": float(rec["cpu_seconds"])})
         traces[gamma] = (rec["t"], n_l)
         print(rows[-1], flush=True)
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    ax1.semilogx([r["gamma"] for r in rows], [r["epsilon"] for r in rows], "o-")
-    ax1.axhline(0.5 / np.sqrt(N), color="k", ls="--", lw=0.8,
-                label="1/(2 sqrt N): a symmetric state's spread")
-    ax1.set_xlabel("gamma (driving)")
-    ax1.set_ylabel("<|n_L - 1/2|> (second half of each run)")
-    ax1.set_ylim(0, 0.5)
-    ax1.legend(fontsize=8)
-    ax1.set_title(f"Eggers's box: N = {N}, hole {H0:g}-{H0 + W0:g}, alpha = {ALPHA}",
-                  fontsize=10)
-    for gamma in GAMMAS[::2]:
-        t, n_l = traces[gamma]
-        ax2.plot(t, n_l, lw=0.7, label=f"gamma = {gamma}")
-    ax2.set_ylim(0, 1)
-    ax2.set_xlabel("t [sqrt(sigma1/g)]")
-    ax2.set_ylabel("n_L")
-    ax2.legend(fontsize=8)
+    fig = eggers_figure(rows, {g: traces[g] for g in GAMMAS[::2]}, N=N, hole=(H0, H0 + W0),
+                        alpha=ALPHA)
     FIGURES.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURES / "study_eggers_box.png", dpi=110)
     write_json(FIGURES / "study_eggers_box.json", {

@@ -21,9 +21,9 @@ import argparse
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import FIGURES, record, restarted, write_json  # noqa: E402
+from _figures import three_compartments_figure  # noqa: E402
 
 from granular_clock.config import Partition, SimulationConfig, Species  # noqa: E402
 from granular_clock.md.simulation import Simulation  # noqa: E402
@@ -68,27 +68,8 @@ def main() -> None:
         t_all.append(rec["t"])
         occ_all.append(occ)
         print(rows[-1], flush=True)
-    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
-    down = [r for r in rows if r["direction"] == "down"]
-    up = [r for r in rows if r["direction"] == "up"]
-    ax1.semilogx([r["gamma"] for r in down], [r["fullest_share"] for r in down], "v-",
-                 label="gamma swept down")
-    ax1.semilogx([r["gamma"] for r in up], [r["fullest_share"] for r in up], "^--",
-                 label="gamma swept up")
-    ax1.axhline(1 / 3, color="k", lw=0.8, ls=":")
-    ax1.set_ylim(0.25, 1.0)
-    ax1.set_xlabel("gamma (driving)")
-    ax1.set_ylabel("share of the fullest compartment")
-    ax1.legend(fontsize=8)
-    ax1.set_title(f"three compartments: N = {N}, windows {H0:g}-{H0 + W0:g}, "
-                  f"alpha = {ALPHA}", fontsize=10)
-    t = np.concatenate(t_all)
-    occ = np.concatenate(occ_all)
-    for c in range(3):
-        ax2.plot(t, occ[:, c], lw=0.6, label=f"compartment {c}")
-    ax2.set_xlabel("t [sqrt(sigma1/g)] (steps of the sweep)")
-    ax2.set_ylabel("occupancy")
-    ax2.legend(fontsize=8)
+    fig = three_compartments_figure(rows, np.concatenate(t_all), np.concatenate(occ_all), N=N,
+                                    windows=(H0, H0 + W0), alpha=ALPHA)
     FIGURES.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURES / "study_three_compartments.png", dpi=110)
     write_json(FIGURES / "study_three_compartments.json", {

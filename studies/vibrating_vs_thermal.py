@@ -28,9 +28,9 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from _common import FIGURES, record, write_json  # noqa: E402
+from _common import FIGURES, FLOOR_LAYER, record, write_json  # noqa: E402
+from _figures import vibrating_figure  # noqa: E402
 
 from granular_clock.analysis.summary import analyze_signal  # noqa: E402
 from granular_clock.config import SimulationConfig  # noqa: E402
@@ -101,27 +101,11 @@ def main() -> None:
     res_v["S"] = (2 * math.pi * FREQUENCY * a_star) ** 2 / base.g
     print("vibrating:", res_v, flush=True)
 
-    fig, axes = plt.subplots(3, 1, figsize=(8, 8), constrained_layout=True)
-    for ax, rec, label in ((axes[0], thermal, f"thermal floor, gamma = {base.gamma}"),
-                           (axes[1], vib, f"vibrating floor, a = {a_star:.3g}, f = {FREQUENCY}"
-                                          f" (Gamma = {cfg_v.floor_gamma:.3g})")):
-        for k, s in enumerate(base.species):
-            ax.plot(rec["t"], rec["occupancy"][:, k, 0], lw=0.7, label=s.name)
-        ax.set_ylim(0, 1)
-        ax.set_ylabel("fraction in box L")
-        ax.set_title(label, fontsize=10)
-        ax.legend(loc="upper right", fontsize=8)
-    axes[1].set_xlabel("t [sqrt(sigma1/g)]")
-    ax = axes[2]
-    ax.loglog(AMPLITUDES, cal, "o", label="calibration runs")
-    aa = np.geomspace(min(AMPLITUDES), max(AMPLITUDES), 50)
-    ax.loglog(aa, np.exp(icpt) * aa ** slope, "-", lw=0.8, label=f"fit ~ a^{slope:.2f}")
-    ax.axhline(ref["floor_temperature"], color="k", lw=0.8, ls="--",
-               label="thermal floor, gamma = 0.58")
-    ax.axvline(a_star, color="C3", lw=0.8, ls=":", label=f"a* = {a_star:.3g}")
-    ax.set_xlabel(f"plate amplitude a [sigma1] (f = {FREQUENCY})")
-    ax.set_ylabel(f"T within {5:g} sigma1 of the floor")
-    ax.legend(fontsize=8)
+    fig = vibrating_figure(thermal, vib, species=[sp.name for sp in base.species],
+                           gamma=base.gamma, a_star=a_star, frequency=FREQUENCY,
+                           floor_gamma=cfg_v.floor_gamma, amplitudes=AMPLITUDES,
+                           calibration=cal, slope=slope, intercept=icpt,
+                           thermal_floor_temperature=ref["floor_temperature"], layer=FLOOR_LAYER)
     FIGURES.mkdir(parents=True, exist_ok=True)
     fig.savefig(FIGURES / "study_vibrating_vs_thermal.png", dpi=110)
     write_json(FIGURES / "study_vibrating_vs_thermal.json", {
