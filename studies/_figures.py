@@ -1,10 +1,21 @@
 """The studies' figures, drawn from what each study records (not part of the package; see
 docs/studies.md).  Only matplotlib here: the figure tests draw these on synthetic data
-without importing the engine."""
+without importing the engine.
+
+Labels in the package's reduced units as mathtext, as in its own figures
+(``granular_clock.plots.style``): ``quantity / unit``, times in ``sqrt(sigma_1/g)``,
+lengths in ``sigma_1``, temperatures in ``m g sigma_1``, frequencies in ``sqrt(g/sigma_1)``;
+log axes with the ticks of ``granular_clock.plots.style.log_axis`` (the default's
+scientific minor tick labels overlapped on the one-decade ``gamma`` axes)."""
 
 from __future__ import annotations
 
 import numpy as np
+
+from granular_clock.plots.style import GAMMA, TEMPERATURE_UNIT, TIME, log_axis
+
+#: a frequency's unit, as in granular_clock.plots.paper
+FREQUENCY_UNIT = r"\sqrt{g/\sigma_1}"
 
 
 def eggers_figure(rows, traces, *, N, hole, alpha):
@@ -13,20 +24,21 @@ def eggers_figure(rows, traces, *, N, hole, alpha):
     import matplotlib.pyplot as plt
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4), constrained_layout=True)
-    ax1.semilogx([r["gamma"] for r in rows], [r["epsilon"] for r in rows], "o-")
+    ax1.plot([r["gamma"] for r in rows], [r["epsilon"] for r in rows], "o-")
+    log_axis(ax1, "x")
     ax1.axhline(0.5 / np.sqrt(N), color="k", ls="--", lw=0.8,
-                label="1/(2 sqrt N): a symmetric state's spread")
-    ax1.set_xlabel("gamma (driving)")
-    ax1.set_ylabel("<|n_L - 1/2|> (second half of each run)")
+                label=r"$1/(2\sqrt{N})$: a symmetric state's spread")
+    ax1.set_xlabel(GAMMA)
+    ax1.set_ylabel(r"$\langle|n_L - 1/2|\rangle$ (second half of each run)")
     ax1.set_ylim(0, 0.5)
     ax1.legend(fontsize=8)
-    ax1.set_title(f"Eggers's box: N = {N}, hole {hole[0]:g}-{hole[1]:g}, alpha = {alpha}",
-                  fontsize=10)
+    ax1.set_title(rf"Eggers's box: $N = {N}$, hole at $y = {hole[0]:g}$-${hole[1]:g}$, "
+                  rf"$\alpha = {alpha}$", fontsize=10)
     for gamma, (t, n_l) in traces.items():
-        ax2.plot(t, n_l, lw=0.7, label=f"gamma = {gamma}")
+        ax2.plot(t, n_l, lw=0.7, label=rf"$\gamma = {gamma}$")
     ax2.set_ylim(0, 1)
-    ax2.set_xlabel("t [sqrt(sigma1/g)]")
-    ax2.set_ylabel("n_L")
+    ax2.set_xlabel(TIME)
+    ax2.set_ylabel(r"$n_L$")
     ax2.legend(fontsize=8)
     return fig
 
@@ -40,20 +52,21 @@ def three_compartments_figure(rows, t, occ, *, N, windows, alpha):
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
     down = [r for r in rows if r["direction"] == "down"]
     up = [r for r in rows if r["direction"] == "up"]
-    ax1.semilogx([r["gamma"] for r in down], [r["fullest_share"] for r in down], "v-",
-                 label="gamma swept down")
-    ax1.semilogx([r["gamma"] for r in up], [r["fullest_share"] for r in up], "^--",
-                 label="gamma swept up")
+    ax1.plot([r["gamma"] for r in down], [r["fullest_share"] for r in down], "v-",
+             label=r"$\gamma$ swept down")
+    ax1.plot([r["gamma"] for r in up], [r["fullest_share"] for r in up], "^--",
+             label=r"$\gamma$ swept up")
+    log_axis(ax1, "x")
     ax1.axhline(1 / 3, color="k", lw=0.8, ls=":")
     ax1.set_ylim(0.25, 1.0)
-    ax1.set_xlabel("gamma (driving)")
+    ax1.set_xlabel(GAMMA)
     ax1.set_ylabel("share of the fullest compartment")
     ax1.legend(fontsize=8)
-    ax1.set_title(f"three compartments: N = {N}, windows {windows[0]:g}-{windows[1]:g}, "
-                  f"alpha = {alpha}", fontsize=10)
+    ax1.set_title(rf"three compartments: $N = {N}$, windows at $y = {windows[0]:g}$-"
+                  rf"${windows[1]:g}$, $\alpha = {alpha}$", fontsize=10)
     for c in range(occ.shape[1]):
         ax2.plot(t, occ[:, c], lw=0.6, label=f"compartment {c}")
-    ax2.set_xlabel("t [sqrt(sigma1/g)] (steps of the sweep)")
+    ax2.set_xlabel(TIME + " (steps of the sweep)")
     ax2.set_ylabel("occupancy")
     ax2.legend(fontsize=8)
     return fig
@@ -67,24 +80,29 @@ def vibrating_figure(thermal, vibrating, *, species, gamma, a_star, frequency, f
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(3, 1, figsize=(8, 8), constrained_layout=True)
-    for ax, rec, label in ((axes[0], thermal, f"thermal floor, gamma = {gamma}"),
-                           (axes[1], vibrating, f"vibrating floor, a = {a_star:.3g}, "
-                                                f"f = {frequency} (Gamma = {floor_gamma:.3g})")):
+    vibrating_title = (rf"vibrating floor, $a = {a_star:.3g}\ \sigma_1$, "
+                       rf"$f = {frequency:g}\ {FREQUENCY_UNIT}$ ($\Gamma = {floor_gamma:.3g}$)")
+    for ax, rec, label in ((axes[0], thermal, rf"thermal floor, $\gamma = {gamma}$"),
+                           (axes[1], vibrating, vibrating_title)):
         for k, name in enumerate(species):
             ax.plot(rec["t"], rec["occupancy"][:, k, 0], lw=0.7, label=name)
         ax.set_ylim(0, 1)
         ax.set_ylabel("fraction in box L")
         ax.set_title(label, fontsize=10)
         ax.legend(loc="upper right", fontsize=8)
-    axes[1].set_xlabel("t [sqrt(sigma1/g)]")
+    axes[1].set_xlabel(TIME)
     ax = axes[2]
-    ax.loglog(amplitudes, calibration, "o", label="calibration runs")
+    ax.plot(amplitudes, calibration, "o", label="calibration runs")
     aa = np.geomspace(min(amplitudes), max(amplitudes), 50)
-    ax.loglog(aa, np.exp(intercept) * aa ** slope, "-", lw=0.8, label=f"fit ~ a^{slope:.2f}")
+    ax.plot(aa, np.exp(intercept) * aa ** slope, "-", lw=0.8,
+            label=rf"fit $\propto a^{{{slope:.2f}}}$")
     ax.axhline(thermal_floor_temperature, color="k", lw=0.8, ls="--",
-               label=f"thermal floor, gamma = {gamma}")
-    ax.axvline(a_star, color="C3", lw=0.8, ls=":", label=f"a* = {a_star:.3g}")
-    ax.set_xlabel(f"plate amplitude a [sigma1] (f = {frequency})")
-    ax.set_ylabel(f"T within {layer:g} sigma1 of the floor")
+               label=rf"thermal floor, $\gamma = {gamma}$")
+    ax.axvline(a_star, color="C3", lw=0.8, ls=":", label=rf"$a^* = {a_star:.3g}$")
+    log_axis(ax, "both")
+    ax.set_xlabel(rf"plate amplitude $a\ /\ \sigma_1$ ($f = {frequency:g}\ {FREQUENCY_UNIT}$)")
+    ax.set_ylabel(rf"$T_\mathrm{{floor}}\ /\ {TEMPERATURE_UNIT}$")
+    ax.set_title(rf"calibration: the temperature within ${layer:g}\ \sigma_1$ of the floor",
+                 fontsize=10)
     ax.legend(fontsize=8)
     return fig

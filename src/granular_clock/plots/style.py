@@ -9,12 +9,12 @@ e.g. ``TIME`` is ``$t\\ /\\ \\sqrt{\\sigma_1/g}$``; a quantity without a unit (a
 [`log_axis`][granular_clock.plots.style.log_axis] replaces matplotlib's default ticks of a log
 axis spanning about one decade or less: the default labels the minor ticks (``2 x 10^-1``,
 ``3 x 10^-1``, ``4 x 10^-1``, ...) in scientific notation, wide labels close together that
-overlap.  Instead the major ticks are placed at ``1, 2, 3, 5 x 10^k``, or ``1, 2, 5``, or
-``1, 3``, or decades only, or every n-th decade: the densest of these that gives at most
-``max_ticks`` ticks in the axis's range with room for each label beside its neighbours (the
-labels' sizes estimated from their characters and the font size, against the axis's length
-before the layout shrinks it, taken as 70 % of it); they are labelled as plain numbers
-between 1e-3 and 1e4 (``0.2``, ``0.005``), and the minor ticks carry no label.
+overlap.  Instead the major ticks are placed at ``1, 2, 3, 4, 5, 6, 8 x 10^k``, or ``1, 2, 3,
+5``, or ``1, 2, 5``, or ``1, 3``, or decades only, or every n-th decade: the densest of these
+that gives at most ``max_ticks`` ticks in the axis's range with room for each label beside its
+neighbours (the labels' sizes estimated from their characters and the font size, against the
+axis's length before the layout shrinks it, taken as 70 % of it); they are labelled as plain
+numbers between 1e-3 and 1e4 (``0.2``, ``0.005``), and the minor ticks carry no label.
 """
 
 from __future__ import annotations
@@ -31,9 +31,10 @@ GAMMA = r"$\gamma$ (driving)"
 #: a length
 LENGTH_UNIT = r"\sigma_1"
 #: a granular temperature or energy
-TEMPERATURE_UNIT = r"m g \sigma_1"
+TEMPERATURE_UNIT = r"m\,g\,\sigma_1"
 
-_SUBS = ((1.0, 2.0, 3.0, 5.0), (1.0, 2.0, 5.0), (1.0, 3.0), (1.0,))
+_SUBS = ((1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0), (1.0, 2.0, 3.0, 5.0), (1.0, 2.0, 5.0),
+         (1.0, 3.0), (1.0,))
 
 #: share of an Axes' size at which its ticks are chosen that it keeps once laid out
 #: (constrained layout shrinks an Axes to make room for labels and colour bars)
@@ -52,12 +53,13 @@ def _label_extent(label: str, fontsize: float, along_x: bool) -> float:
 def log_ticks(lo: float, hi: float, max_ticks: int = 6, *, length: float | None = None,
               fontsize: float = 10.0, along_x: bool = True) -> list[float]:
     """Tick positions of a log axis over ``[lo, hi]`` (either order, both > 0): the
-    densest of ``1, 2, 3, 5 x 10^k``, ``1, 2, 5 x 10^k``, ``1, 3 x 10^k``, ``10^k``,
-    every second, third, ... decade, with at most ``max_ticks`` ticks in the range and,
-    if ``length`` (the axis's length in inches) is given, room between neighbours for
-    their labels (:func:`tick_label` at ``fontsize`` points: widths on an x axis,
-    heights on a y axis, ``along_x``).  Never fewer than one tick: in a range with no
-    such value inside, the ``1, 2, 5`` value nearest its middle."""
+    densest of ``1, 2, 3, 4, 5, 6, 8 x 10^k``, ``1, 2, 3, 5 x 10^k``, ``1, 2, 5 x 10^k``,
+    ``1, 3 x 10^k``, ``10^k``, every second, third, ... decade, with at most ``max_ticks``
+    ticks in the range and, if ``length`` (the axis's length in inches) is given, room
+    between neighbours for their labels
+    ([`tick_label`][granular_clock.plots.style.tick_label] at ``fontsize`` points: widths on
+    an x axis, heights on a y axis, ``along_x``).  Never fewer than one tick: in a range
+    with no such value inside, the ``1, 2, 5`` value nearest its middle."""
     lo, hi = sorted((float(lo), float(hi)))
     if not (lo > 0 and math.isfinite(hi)):
         return []
