@@ -106,3 +106,39 @@ def vibrating_figure(thermal, vibrating, *, species, gamma, a_star, frequency, f
                  fontsize=10)
     ax.legend(fontsize=8)
     return fig
+
+
+def gluing_figure(big, small, fit_big, fit_small, *, per, nu, fold_A, R, lam):
+    """The model's unstable cycles at ``R``, ``lam``: period against ``A``, period against
+    ``ln(1/delta)`` with the predicted slopes, ``A`` against ``delta^(1 + nu)`` with the
+    extrapolation to the homoclinic ``A*``.  ``big``, ``small``: ``(A, T, delta,
+    passages)`` of each branch; ``fit_big``, ``fit_small``: their fits (``slope``,
+    ``A_star``, ``K``); ``per = 1/lambda_u + 1/lambda_s``, ``nu = lambda_s/lambda_u``."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
+    for (A, T, d, _), name, col in ((big, "big (symmetric, past the fold)", "C3"),
+                                    (small, "small (asymmetric Hopf)", "C0")):
+        ax[0].plot(A, T, ".-", color=col, label=name)
+        ax[1].plot(np.log(1 / d), T, ".", color=col, label=name)
+        near = d < 0.12
+        ax[2].plot(d[near] ** (1 + nu), A[near], ".", color=col, label=name)
+    xs = np.linspace(*ax[1].get_xlim(), 2)
+    for f, k, col in ((fit_big, 2, "C3"), (fit_small, 1, "C0")):
+        sel = (big if k == 2 else small)
+        i = -1
+        c0 = sel[1][i] - k * per * np.log(1 / sel[2][i])
+        ax[1].plot(xs, c0 + k * per * xs, "--", color=col, lw=0.8,
+                   label=f"slope {k}(1/lu+1/ls) = {k * per:.1f} (fit {f['slope']:.1f})")
+        z = np.linspace(0, 0.06 ** (1 + nu), 2)
+        ax[2].plot(z, f["A_star"] + f["K"] * z, "--", color=col, lw=0.8,
+                   label=f"A* = {f['A_star']:.5f}")
+    ax[0].axvline(fold_A, color="k", lw=0.6, ls=":")
+    ax[0].set(xlabel="A", ylabel="period T", title=f"unstable cycles, R = {R}, lam = {lam}")
+    ax[1].set(xlabel="ln(1/delta), delta = closest distance to the symmetric saddle",
+              ylabel="T", title="saddle passages")
+    ax[2].set(xlabel="delta^(1 + nu)", ylabel="A", title="extrapolation to the homoclinic A*")
+    for a in ax:
+        a.legend(fontsize=7)
+    fig.tight_layout()
+    return fig

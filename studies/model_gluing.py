@@ -25,9 +25,9 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from _common import FIGURES, write_json  # noqa: E402
+from _figures import gluing_figure  # noqa: E402
 
 from granular_clock.model.continuation import (  # noqa: E402
     asymmetric_bifurcations,
@@ -99,31 +99,7 @@ def main() -> None:
                   "max_multiplier": float(np.abs(small.points[-1].multipliers[1])), **fs,
                   "slope_predicted": per},
     }
-    fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
-    for (A, T, d, _), name, col in ((b, "big (symmetric, past the fold)", "C3"),
-                                    (s, "small (asymmetric Hopf)", "C0")):
-        ax[0].plot(A, T, ".-", color=col, label=name)
-        ax[1].plot(np.log(1 / d), T, ".", color=col, label=name)
-        near = d < 0.12
-        ax[2].plot(d[near] ** (1 + ls / lu), A[near], ".", color=col, label=name)
-    xs = np.linspace(*ax[1].get_xlim(), 2)
-    for f, k, col in ((fb, 2, "C3"), (fs, 1, "C0")):
-        sel = (b if k == 2 else s)
-        i = -1
-        c0 = sel[1][i] - k * per * np.log(1 / sel[2][i])
-        ax[1].plot(xs, c0 + k * per * xs, "--", color=col, lw=0.8,
-                   label=f"slope {k}(1/lu+1/ls) = {k * per:.1f} (fit {f['slope']:.1f})")
-        z = np.linspace(0, 0.06 ** (1 + ls / lu), 2)
-        ax[2].plot(z, f["A_star"] + f["K"] * z, "--", color=col, lw=0.8,
-                   label=f"A* = {f['A_star']:.5f}")
-    ax[0].axvline(fold.p, color="k", lw=0.6, ls=":")
-    ax[0].set(xlabel="A", ylabel="period T", title=f"unstable cycles, R = {R}, lam = {LAM}")
-    ax[1].set(xlabel="ln(1/delta), delta = closest distance to the symmetric saddle",
-              ylabel="T", title="saddle passages")
-    ax[2].set(xlabel="delta^(1 + nu)", ylabel="A", title="extrapolation to the homoclinic A*")
-    for a in ax:
-        a.legend(fontsize=7)
-    fig.tight_layout()
+    fig = gluing_figure(b, s, fb, fs, per=per, nu=ls / lu, fold_A=fold.p, R=R, lam=LAM)
     fig.savefig(FIGURES / "study_model_gluing.png", dpi=110)
     write_json(FIGURES / "study_model_gluing.json", summary)
     print(summary)
