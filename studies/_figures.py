@@ -113,7 +113,9 @@ def gluing_figure(big, small, fit_big, fit_small, *, per, nu, fold_A, R, lam):
     ``ln(1/delta)`` with the predicted slopes, ``A`` against ``delta^(1 + nu)`` with the
     extrapolation to the homoclinic ``A*``.  ``big``, ``small``: ``(A, T, delta,
     passages)`` of each branch; ``fit_big``, ``fit_small``: their fits (``slope``,
-    ``A_star``, ``K``); ``per = 1/lambda_u + 1/lambda_s``, ``nu = lambda_s/lambda_u``."""
+    ``A_star``, ``K``); ``per = 1/lambda_u + 1/lambda_s``, ``nu = lambda_s/lambda_u``.
+    Times are the model's own unit, not the simulation's; ``lam`` is written as the Greek
+    lambda."""
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -129,15 +131,18 @@ def gluing_figure(big, small, fit_big, fit_small, *, per, nu, fold_A, R, lam):
         i = -1
         c0 = sel[1][i] - k * per * np.log(1 / sel[2][i])
         ax[1].plot(xs, c0 + k * per * xs, "--", color=col, lw=0.8,
-                   label=f"slope {k}(1/lu+1/ls) = {k * per:.1f} (fit {f['slope']:.1f})")
+                   label=rf"slope ${k}\,(1/\lambda_u + 1/\lambda_s) = {k * per:.1f}$ "
+                         f"(fit {f['slope']:.1f})")
         z = np.linspace(0, 0.06 ** (1 + nu), 2)
         ax[2].plot(z, f["A_star"] + f["K"] * z, "--", color=col, lw=0.8,
-                   label=f"A* = {f['A_star']:.5f}")
+                   label=rf"$A^* = {f['A_star']:.5f}$")
     ax[0].axvline(fold_A, color="k", lw=0.6, ls=":")
-    ax[0].set(xlabel="A", ylabel="period T", title=f"unstable cycles, R = {R}, lam = {lam}")
-    ax[1].set(xlabel="ln(1/delta), delta = closest distance to the symmetric saddle",
-              ylabel="T", title="saddle passages")
-    ax[2].set(xlabel="delta^(1 + nu)", ylabel="A", title="extrapolation to the homoclinic A*")
+    ax[0].set(xlabel=r"$A$", ylabel=r"period $T$ (model time)",
+              title=rf"unstable cycles, $R = {R:g}$, $\lambda = {lam:g}$")
+    ax[1].set(xlabel=r"$\ln(1/\delta)$, $\delta$: closest distance to the symmetric saddle",
+              ylabel=r"$T$", title="saddle passages")
+    ax[2].set(xlabel=r"$\delta^{1 + \nu}$", ylabel=r"$A$",
+              title=r"extrapolation to the homoclinic $A^*$")
     for a in ax:
         a.legend(fontsize=7)
     fig.tight_layout()

@@ -63,8 +63,26 @@ def vibrating():
                                      thermal_floor_temperature=79.5, layer=5.0)
 
 
+def gluing():
+    """Two branches of cycles whose period grows like ln(1/delta) near the saddle."""
+    def branch(k, sign):
+        d = np.geomspace(0.3, 0.03, 25)
+        T = 20 + k * 49.6 * np.log(1 / d)
+        A = 1.6117 + sign * 0.01 * d ** 1.1
+        return A, T, d, np.full(d.size, k)
+
+    big, small = branch(2, -1), branch(1, 1)
+    fit_big = {"slope": 99.2, "A_star": 1.61164, "K": -0.01}
+    fit_small = {"slope": 49.7, "A_star": 1.61171, "K": 0.01}
+    return _figures.gluing_figure(big, small, fit_big, fit_small, per=49.6, nu=0.1,
+                                  fold_A=1.6108, R=3.0, lam=0.1)
+
+
 FIGURES = {"eggers_box": eggers, "three_compartments": three,
-           "vibrating_vs_thermal": vibrating}
+           "vibrating_vs_thermal": vibrating, "model_gluing": gluing}
+#: the figures of simulations (a time axis in sqrt(sigma_1/g)); the model's are in its own
+#: time unit
+SIMULATIONS = {"eggers_box", "three_compartments", "vibrating_vs_thermal"}
 
 
 @pytest.mark.parametrize("name", sorted(FIGURES))
@@ -87,9 +105,13 @@ def _labels(fig) -> list[str]:
 def test_study_figure_units_are_mathtext_reduced_units(name):
     fig = FIGURES[name]()
     labels = _labels(fig)
-    # plain-text units and symbols: sqrt(sigma1/g), [sigma1], gamma = ..., alpha = ...
-    for plain in (r"sqrt\(", r"sigma1", r"\[sigma", r"(?<!\\)\b(gamma|alpha|Gamma) ="):
+    # plain-text units and symbols: sqrt(sigma1/g), [sigma1], gamma = ..., alpha = ...,
+    # ln(1/delta), delta^(1 + nu), lam = ..., 1/lu+1/ls
+    for plain in (r"sqrt\(", r"sigma1", r"\[sigma", r"(?<!\\)\b(gamma|alpha|Gamma) =",
+                  r"(?<!\\)\b(delta|nu|lam|lu|ls)\b"):
         assert not [s for s in labels if re.search(plain, s)], (plain, labels)
+    if name not in SIMULATIONS:
+        return
     time_axes = [ax for ax in fig.axes if ax.get_xlabel().startswith(r"$t")]
     assert time_axes, labels
     assert all(ax.get_xlabel().startswith(style.TIME) for ax in time_axes)
