@@ -130,3 +130,29 @@ def test_log_axis_ticks_stay_few_and_readable(lo, hi):
     assert 1 <= len(ticks) <= 6
     assert ax.get_xlim() == pytest.approx((lo, hi))
     assert overlapping_texts(fig) == []
+
+
+def test_two_parameter_curves_in_lam_have_readable_log_ticks():
+    """The (lam, A) plane on a log axis over the regime raster: ticks inside the range,
+    none overlapping."""
+    import matplotlib.pyplot as plt
+
+    from granular_clock.plots.model import plot_two_parameter
+
+    lam = np.geomspace(0.02, 0.5, 41)
+    A = np.linspace(1.5, 2.0, 30)
+    regime = np.where(A[:, None] > 1.7 + 0.1 * lam[None, :], 0, 1)
+    diagram = SimpleNamespace(
+        raster={"q": lam, "A": A, "regime": regime},
+        curves=[SimpleNamespace(kind="hopf-symmetric", q=lam.tolist(),
+                                A=(1.7 + 0.1 * lam).tolist())],
+        codim2=[{"q": 0.281605, "A": 1.692308,
+                 "curves": ["hopf-symmetric", "pitchfork-symmetric"]}],
+        parameter="lam", fixed={"R": 3.0})
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), constrained_layout=True)
+    plot_two_parameter(diagram, ax)
+    lo, hi = ax.get_xlim()
+    assert ax.get_xscale() == "log" and lo < 0.02 and hi > 0.5
+    assert 2 <= len([t for t in ax.get_xticks() if lo <= t <= hi]) <= 6
+    assert overlapping_texts(fig) == []
+    assert empty_legend_entries(fig) == []
