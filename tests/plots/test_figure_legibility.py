@@ -8,6 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 from figure_checks import empty_legend_entries, overlapping_texts
+from hypothesis import example, given, settings
+from hypothesis import strategies as st
 
 from granular_clock.analysis.fluxes import RateTable, model_rate
 from granular_clock.plots import style
@@ -156,3 +158,23 @@ def test_two_parameter_curves_in_lam_have_readable_log_ticks():
     assert 2 <= len([t for t in ax.get_xticks() if lo <= t <= hi]) <= 6
     assert overlapping_texts(fig) == []
     assert empty_legend_entries(fig) == []
+
+
+@settings(max_examples=300, deadline=None)
+@given(lo=st.floats(1e-8, 1e8), ratio=st.floats(1.0001, 1e12),
+       length=st.none() | st.floats(0.1, 20.0), max_ticks=st.integers(1, 8))
+# 0.6 and 0.8 too close for both labels, no 1, 2, 3, 5 value between: one of them
+@example(lo=0.6, ratio=1.34, length=0.3, max_ticks=6)
+def test_log_ticks_are_few_sorted_and_inside_whenever_a_candidate_is(lo, ratio, length,
+                                                                      max_ticks):
+    """Any range, any axis length: at least one tick, at most ``max_ticks``, increasing,
+    all inside the range unless no candidate value lies in it at all."""
+    hi = lo * ratio
+    ticks = style.log_ticks(lo, hi, max_ticks, length=length)
+    assert 1 <= len(ticks) <= max_ticks
+    assert ticks == sorted(ticks)
+    inside = [t for t in ticks if lo * (1 - 1e-9) <= t <= hi * (1 + 1e-9)]
+    k0, k1 = int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi)))
+    candidates = [m * 10.0**k for k in range(k0, k1 + 1) for m in (1, 2, 3, 4, 5, 6, 8)]
+    if any(lo * (1 - 1e-9) <= c <= hi * (1 + 1e-9) for c in candidates):
+        assert inside == ticks

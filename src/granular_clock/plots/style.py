@@ -58,8 +58,9 @@ def log_ticks(lo: float, hi: float, max_ticks: int = 6, *, length: float | None 
     ticks in the range and, if ``length`` (the axis's length in inches) is given, room
     between neighbours for their labels
     ([`tick_label`][granular_clock.plots.style.tick_label] at ``fontsize`` points: widths on
-    an x axis, heights on a y axis, ``along_x``).  Never fewer than one tick: in a range
-    with no such value inside, the ``1, 2, 5`` value nearest its middle."""
+    an x axis, heights on a y axis, ``along_x``).  Never fewer than one tick: the first of
+    the densest set where no two fit, and in a range with no such value inside, the
+    ``1, 2, 5`` value nearest its middle."""
     lo, hi = sorted((float(lo), float(hi)))
     if not (lo > 0 and math.isfinite(hi)):
         return []
@@ -81,20 +82,18 @@ def log_ticks(lo: float, hi: float, max_ticks: int = 6, *, length: float | None 
     def inside(cand: list[float]) -> list[float]:
         return [v for v in cand if lo * (1 - 1e-9) <= v <= hi * (1 + 1e-9)]
 
-    found = False
+    crowded: list[float] = []  # the densest candidate with a tick in the range
     for subs in _SUBS:
         ticks = inside([s * 10.0**k for k in range(k0, k1 + 1) for s in subs])
-        found = found or bool(ticks)
+        crowded = crowded or ticks
         if fits(ticks):
             return ticks
     for step in range(2, max(k1 - k0, 2) + 1):
         ticks = inside([10.0**k for k in range(math.ceil(k0 / step) * step, k1 + 1, step)])
         if fits(ticks):
             return ticks
-    if found:  # one decade in the range, or only one label fits
-        ticks = inside([10.0**k for k in range(k0, k1 + 1)])
-        return ticks[:1] if ticks else [inside([s * 10.0**k for k in range(k0, k1 + 1)
-                                                for s in (1.0, 2.0, 5.0)])[0]]
+    if crowded:  # too little room for two labels: one tick
+        return crowded[:1]
     mid = math.sqrt(lo * hi)
     cand = [s * 10.0**k for k in range(k0 - 1, k1 + 1) for s in (1.0, 2.0, 5.0)]
     return [min(cand, key=lambda v: abs(math.log(v / mid)))]
