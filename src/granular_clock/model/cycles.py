@@ -126,11 +126,20 @@ def measure_cycle(
     chunk = 500.0
     sol_all = []
     while len(crossings) < n_periods + 1 and t0 < t_max:
-        sol = solve_ivp(fun, (t0, t0 + chunk), y, method="LSODA", jac=jac, rtol=rtol,
-                        atol=atol, events=_section_event, dense_output=True)
+        try:
+            sol = solve_ivp(fun, (t0, t0 + chunk), y, method="LSODA", jac=jac, rtol=rtol,
+                            atol=atol, events=_section_event, dense_output=True)
+            found = sol.t_events[0].tolist(), list(sol.y_events[0])
+        except ValueError:
+            # n at 1/2 to rounding (a trajectory settled on the symmetric state): the
+            # event's sign is noise and the root finder gets no bracket; the chunk
+            # again without the section (no crossing counted in it)
+            sol = solve_ivp(fun, (t0, t0 + chunk), y, method="LSODA", jac=jac, rtol=rtol,
+                            atol=atol, dense_output=True)
+            found = [], []
         sol_all.append(sol)
-        crossings.extend(sol.t_events[0].tolist())
-        states.extend(list(sol.y_events[0]))
+        crossings.extend(found[0])
+        states.extend(found[1])
         y = sol.y[:, -1]
         t0 += chunk
         if np.ptp(sol.y[0]) < AMPLITUDE_FLOOR and np.linalg.norm(rhs(y, params)) < 1e-9:
