@@ -31,6 +31,7 @@ from granular_clock.analysis.fluxes import (
     segregation_index,
     timeline,
 )
+from granular_clock.analysis.regimes import REGIMES, TOO_SHORT
 from granular_clock.analysis.synthetic import model_crossings
 from granular_clock.cli import main
 
@@ -210,7 +211,39 @@ def test_compare_writes_the_table_and_figure(run_file, tmp_path, capsys):
     text = capsys.readouterr().out
     assert "regime sim" in text and "regime model" in text
     rows = json.loads((out / "model_from_rates.json").read_text())
-    assert rows[0]["model"]["regime"] in ("periodic", "homogeneous", "asymmetric")
+    assert rows[0]["model"]["regime"] in (*REGIMES, TOO_SHORT)
     assert rows[0]["fit"]["A"] > 0
     assert (out / "model_from_rates.csv").read_text().count("\n") == 2
     assert (out / "model_from_rates.png").stat().st_size > 10_000
+    assert (out / "model_spectra.png").stat().st_size > 10_000
+
+
+def test_compare_json_keeps_its_layout_and_adds_the_candidates(run_file, capsys):
+    """``{"runs": [...]}``; each run's ``simulation`` and ``model`` (the recommended
+    candidate, ``kind`` its name) with ``regime`` and ``period``; ``models`` the
+    other candidates, each with its held-out likelihood; the recommendation is the
+    law the held-out likelihood selects."""
+    from granular_clock.analysis.bridge import MARKOV_CANDIDATES
+
+    assert main(["fluxes", str(run_file), "--compare", "--bootstrap", "2",
+                 "--realisations", "2", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["runs"]
+    for part in ("simulation", "model"):
+        assert {"regime", "period"} <= set(row[part])
+    kinds = {*MARKOV_CANDIDATES, "ode-paper"}
+    assert row["model"]["kind"] == f"markov-{row['selection']['chosen']}"
+    assert set(row["models"]) == kinds - {row["model"]["kind"]}
+    for entry in (row["model"], *row["models"].values()):
+        assert entry["regime"] in (*REGIMES, TOO_SHORT)
+        assert isinstance(entry["heldout_loglik"], float)
+    assert row["model"]["realisations"] == 2
+    assert sum(row["model"]["regimes"].values()) == 2
+    assert "peak_band_95" in row["simulation"]["spectrum"]
+
+
+def test_compare_with_one_block_is_refused_in_one_line(run_file, capsys):
+    assert main(["fluxes", str(run_file), "--compare", "--blocks", "1",
+                 "--bootstrap", "0"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "at least 2 time blocks" in err[0]

@@ -45,20 +45,30 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--plot", default=None, metavar="FILE",
                         help="save the measured rate surfaces beside the fitted model's")
     parser.add_argument("--compare", action="store_true",
-                        help="fit each run on its own and set the fitted model's regime, "
-                             "period and phase lag beside the run's (a sweep's files)")
+                        help="fit each run on its own: the candidate rate laws compared by "
+                             "held-out likelihood, each run as the Markov process of the "
+                             "disc numbers (and the paper's law deterministically), their "
+                             "regime, period, phase lag and spectrum beside the run's; "
+                             "'model': the law selected (docs/rates.md)")
+    parser.add_argument("--realisations", type=int, default=5,
+                        help="with --compare: realisations of each Markov candidate (5)")
     parser.add_argument("--out", default=None, metavar="DIR",
-                        help="with --compare: write model_from_rates.csv, .json and .png")
+                        help="with --compare: write model_from_rates.csv, .json and .png and "
+                             "model_spectra.png")
     parser.set_defaults(handler=fluxes_command)
 
 
 def _check(args: argparse.Namespace) -> None:
     from granular_clock.errors import UserInputError
 
-    for name in ("bins", "sigma_bins", "blocks"):
+    for name in ("bins", "sigma_bins", "blocks", "realisations"):
         if getattr(args, name) < 1:
             raise UserInputError(f"--{name.replace('_', '-')} must be >= 1, "
                                  f"got {getattr(args, name)}")
+    if args.compare and args.blocks < 2:
+        raise UserInputError(f"--blocks must be >= 2 with --compare (the held-out likelihoods "
+                             f"leave one block out at a time: at least 2 time blocks), "
+                             f"got {args.blocks}")
     if args.bootstrap < 0:
         raise UserInputError(f"--bootstrap must be >= 0, got {args.bootstrap}")
     if args.t_min is not None and not math.isfinite(args.t_min):
@@ -111,6 +121,7 @@ def compare_command(args: argparse.Namespace) -> int:
         compare_run,
         comparison_table,
         plot_comparison,
+        plot_spectra,
         write_comparison,
     )
 
@@ -119,12 +130,15 @@ def compare_command(args: argparse.Namespace) -> int:
         if not args.json:
             print(f"[{k}/{len(args.runs)}] {path}", file=sys.stderr, flush=True)
         rows.append(compare_run(path, t_min=args.t_min, bootstrap=args.bootstrap,
-                                blocks=args.blocks, seed=args.seed))
+                                blocks=args.blocks, seed=args.seed,
+                                spectra=bool(args.out), realisations=args.realisations))
     if args.out:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         write_comparison(rows, out)
         plot_comparison(rows, out / "model_from_rates.png")
+        plot_spectra(rows, out / "model_spectra.png")
+    rows = [{k: v for k, v in r.items() if not k.startswith("_")} for r in rows]
     if args.json:
         print(json.dumps({"runs": rows}, sort_keys=True, allow_nan=False, default=lambda v: None))
     else:

@@ -122,6 +122,7 @@ def markov_run(law: RateLaw, segregation: Segregation | None, *,
     gaps = rng.exponential(1.0, block)
     draws = rng.uniform(0.0, 1.0, block)
     used = 0
+    escapes = 0
 
     def fractions() -> tuple[float, float, float, float]:
         n, m = left[0] / n_small, left[1] / n_big
@@ -177,6 +178,7 @@ def markov_run(law: RateLaw, segregation: Segregation | None, *,
             which += 1
         species, comp = divmod(which, 2)
         left[species] += -1 if comp == 0 else 1
+        escapes += 1
         if record:
             rows_t.append(t)
             rows_w.append(which)
@@ -194,7 +196,7 @@ def markov_run(law: RateLaw, segregation: Segregation | None, *,
                  "species": which_arr // 2, "from": comp_from, "to": 1 - comp_from}
     return {"t": samples[:k], "n_left": occupancy[:, :, 0].copy(), "occupancy": occupancy,
             "sigma": sigma, "compartment_height": height, "crossings": crossings,
-            "totals": np.array(totals, dtype=np.int64), "escapes": int(which_arr.size)}
+            "totals": np.array(totals, dtype=np.int64), "escapes": escapes}
 
 
 # -- the linear-noise approximation ----------------------------------------------------
