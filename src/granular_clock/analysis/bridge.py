@@ -137,6 +137,23 @@ def _signal_summary(result: dict[str, Any], small: str, big: str) -> dict[str, A
     }
 
 
+#: Lag of the sparse regression's drift, time units (``analysis/sparse_fit.py``).
+SPARSE_WINDOW = 25.0
+
+
+def _sparse(t: np.ndarray, n_left: np.ndarray, t_min: float | None) -> dict[str, Any]:
+    """The sparse regression's cross-check of ``(n, m)``: its linear part's growth
+    rate and period and the share of the drift explained (``r2``)."""
+    from granular_clock.analysis.sparse_fit import sparse_dynamics
+    from granular_clock.errors import UserInputError
+
+    try:
+        fit = sparse_dynamics(t, n_left, window=SPARSE_WINDOW, t_min=t_min)
+    except UserInputError as exc:
+        return {"why": str(exc)}
+    return {key: fit[key] for key in ("growth_rate", "linear_period", "r2", "coefficients")}
+
+
 def _agrees(simulation: dict[str, Any], model: dict[str, Any]) -> bool:
     """The test of a model: the run's regime, and where periodic its period within
     :data:`PERIOD_TOLERANCE`."""
@@ -169,7 +186,8 @@ def markov_prediction(law: Any, segregation: Any, *, counts: tuple[int, int],
     of that verdict; ``spectrum`` holds the medians of each realisation's peak
     period, quality factor and height above background, and the arrays the mean
     spectrum with its 95 % band (``realisations`` times the degrees of freedom
-    of one)."""
+    of one); ``sparse`` the sparse regression of the first realisation
+    (:mod:`~granular_clock.analysis.sparse_fit`)."""
     from collections import Counter
 
     from scipy.stats import chi2
@@ -178,6 +196,7 @@ def markov_prediction(law: Any, segregation: Any, *, counts: tuple[int, int],
     from granular_clock.model.markov import lna_spectrum, markov_run
 
     entries, spectra, powers = [], [], []
+    sparse: dict[str, Any] = {}
     arrays: dict[str, np.ndarray] = {}
     escapes = 0
     for k in range(int(realisations)):
@@ -188,6 +207,8 @@ def markov_prediction(law: Any, segregation: Any, *, counts: tuple[int, int],
                                 counts=list(counts))
         entry = _signal_summary(result, names[0], names[1])
         spectrum, arr = _spectrum_summary(out["t"], out["n_left"][:, 0], entry["t_min"])
+        if k == 0:
+            sparse = _sparse(out["t"], out["n_left"], entry["t_min"])
         entries.append(entry)
         spectra.append(spectrum)
         if not arrays or arr["frequency"].size == arrays["frequency"].size:
@@ -206,7 +227,8 @@ def markov_prediction(law: Any, segregation: Any, *, counts: tuple[int, int],
     entry = {key: median([e[key] for e in same])
              for key in ("period", "amplitude_small", "amplitude_big", "phase_lag_cycles")}
     entry.update(regime=regime, regimes=dict(verdicts), realisations=int(realisations),
-                 periods=[e["period"] for e in entries], escapes=escapes)
+                 periods=[e["period"] for e in entries], escapes=escapes,
+                 sparse=sparse)
     entry["spectrum"] = {key: median([sp[key] for sp in spectra])
                          for key in ("peak_period", "quality_factor", "peak_to_background")}
     mean_power = np.mean(powers, axis=0)
@@ -267,6 +289,7 @@ def compare_run(path: str | Path, *, t_min: float | None = None, bootstrap: int 
     sim_spectrum, sim_arrays = _spectrum_summary(t, np.asarray(ts["n_left"])[:, 0],
                                                  simulation["t_min"])
     simulation["spectrum"] = sim_spectrum
+    simulation["sparse"] = _sparse(t, np.asarray(ts["n_left"]), simulation["t_min"])
     laws = fit_laws(data)
     heldout = held_out(data)
     selection = select_law(heldout)
