@@ -158,3 +158,23 @@ def test_the_thinning_is_exact_while_the_segregation_variable_relaxes():
         return 1.0 - np.exp(-H)
 
     assert kstest(first, cdf).pvalue > 1e-3
+
+
+def test_a_monotone_linear_noise_spectrum_has_no_peak():
+    """The paper's law fitted at gamma = 0.4 with the measured segregation (a
+    20,000 + 80,000-unit run): every eigenvalue at the symmetric state is real and
+    the spectrum of ``n`` falls monotonically (checked here on a wide log grid),
+    so there is no peak period.  Seen failing before the fix: with no complex
+    eigenvalue the peak search ran on a grid up to 4e-12 and reported a period of
+    4.9e12 from rounding."""
+    from granular_clock.analysis.rate_laws import SharedLaw
+
+    law = SharedLaw(A=3.805146752960355, R=5.703532653907678, k0=0.005972284669600172,
+                    beta=1.8682675580282198)
+    seg = Segregation(lam=0.0014755510768366025, offset=0.17224977722415433,
+                      slope=0.6868899664873911)
+    f = np.geomspace(1e-8, 1.0, 400)
+    lna = lna_spectrum(law, seg, (500, 100), f)
+    assert lna["stable"] and np.all(np.abs(lna["eigenvalues"].imag) < 1e-12)
+    assert np.all(np.diff(lna["power"][0]) <= 0)
+    assert math.isnan(lna["peak_period"][0])

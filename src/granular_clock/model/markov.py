@@ -289,8 +289,10 @@ def lna_spectrum(law: RateLaw, segregation: Segregation | None, counts: tuple[in
             power[:, i] = 2.0 * S.real[[0, 1], [0, 1]]
     out["power"] = power
     out["variance"] = [float(cov[0, 0]), float(cov[1, 1])]
-    # the peak of the exact curve: on a fine grid up to the largest eigenfrequency x 4
-    top = max(float(np.max(np.abs(eig.imag))) / (2 * math.pi), 1e-12) * 4.0
+    # the peak of the exact curve: on a fine grid up to 4 times the largest
+    # eigenvalue's modulus (in cycles per time unit: real eigenvalues set the scale
+    # of a spectrum without oscillation)
+    top = 4.0 * float(np.max(np.abs(eig))) / (2 * math.pi)
     grid = np.linspace(top / 4000, top, 4000)
     for a in range(2):
         p = np.empty(grid.size)
