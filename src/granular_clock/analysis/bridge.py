@@ -1,17 +1,22 @@
 """From the simulation to the model and back: each run's escape rates fitted
-(:mod:`granular_clock.analysis.fluxes`), the fitted model's attractor measured
-(:func:`granular_clock.model.cycles.measure_cycle`), and its regime, period and
-phase lag set beside the run's own (:func:`granular_clock.analysis.runs.analyze`).
+(:mod:`granular_clock.analysis.fluxes`, :mod:`granular_clock.analysis.rate_laws`),
+the fitted models run -- the paper's law deterministically
+(:func:`granular_clock.model.cycles.measure_cycle`, :func:`model_prediction`) and
+every candidate law as the Markov process of the run's disc numbers
+(:func:`markov_prediction`) -- and their regime, period, phase lag and spectrum
+set beside the run's own (:func:`granular_clock.analysis.runs.analyze`,
+:func:`compare_run`; ``docs/rates.md``).
 
-Units: the model's time is ``k0`` times the simulation's, so its period in
-simulation time units is ``T_model / k0``.  Phase lags are of the big discs
-behind the small ones, in cycles in ``(-1/2, 1/2]``, for both.  The model's
-regime: ``periodic`` when integration finds a limit cycle, else ``asymmetric``
-when its fixed point reached has ``|n - 1/2|`` or ``|m - 1/2|`` above
-:data:`ASYMMETRY`, else ``homogeneous``.  ``A_threshold``: the largest ``A`` at
-which the model's symmetric state is unstable at the fitted ``R`` and ``lam``
-(the fitted ``A`` must lie below it for the model to leave the homogeneous
-state).
+Units: the deterministic model's time is ``k0`` times the simulation's, so its
+period in simulation time units is ``T_model / k0``; the Markov candidates run in
+simulation time.  Phase lags are of the big discs behind the small ones, in
+cycles in ``(-1/2, 1/2]``, for all.  The deterministic model's regime:
+``periodic`` when integration finds a limit cycle, else ``asymmetric`` when its
+fixed point reached has ``|n - 1/2|`` or ``|m - 1/2|`` above :data:`ASYMMETRY`,
+else ``homogeneous``; the Markov candidates' regimes are the classifier's, as for
+the run.  ``A_threshold``: the largest ``A`` at which the model's symmetric state
+is unstable at the fitted ``R`` and ``lam`` (the fitted ``A`` must lie below it
+for the model to leave the homogeneous state).
 """
 
 from __future__ import annotations
