@@ -155,6 +155,7 @@ def test_fluxes_of_a_real_run(run_file, tmp_path, capsys):
     (["--t-min", "1e9"], "is not before the end"),
     (["--bins", "0"], "--bins must be >= 1"),
     (["--bootstrap", "-1"], "--bootstrap must be >= 0"),
+    (["--compare", "--realisations", "0"], "--realisations must be >= 1"),
 ])
 def test_bad_input_gets_one_line_and_status_2(run_file, capsys, flags, message):
     assert main(["fluxes", str(run_file), *flags]) == 2
