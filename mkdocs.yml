@@ -18,6 +18,7 @@ nav:
       - Sweeps: sweeps.md
       - Studies: studies.md
       - "Figure: the ratio search": figures/ratio_search.md
+      - "Table: the test of a model": figures/model_test.md
       - Figures: figures.md
       - Installing and versions: install.md
       - Testing: testing.md

@@ -161,7 +161,7 @@ def _sparse(t: np.ndarray, n_left: np.ndarray, t_min: float | None) -> dict[str,
 
 def _agrees(simulation: dict[str, Any], model: dict[str, Any]) -> bool:
     """The test of a model: the run's regime, and where periodic its period within
-    :data:`PERIOD_TOLERANCE`."""
+    `PERIOD_TOLERANCE`."""
     if model.get("regime") != simulation.get("regime"):
         return False
     if simulation.get("regime") != "periodic":
@@ -192,7 +192,7 @@ def markov_prediction(law: Any, segregation: Any, *, counts: tuple[int, int],
     period, quality factor and height above background, and the arrays the mean
     spectrum with its 95 % band (``realisations`` times the degrees of freedom
     of one); ``sparse`` the sparse regression of the first realisation
-    (:mod:`~granular_clock.analysis.sparse_fit`)."""
+    (`sparse_fit`)."""
     from collections import Counter
 
     from scipy.stats import chi2
@@ -270,10 +270,10 @@ def compare_run(path: str | Path, *, t_min: float | None = None, bootstrap: int 
 
     ``model`` is the recommended candidate (``kind``: its name): the Markov process
     of the law the held-out likelihood selects
-    (:func:`~granular_clock.analysis.rate_laws.select_law`) with the measured
+    (`select_law`) with the measured
     segregation dynamics; ``models`` the other candidates (``ode-paper``: the
     deterministic model with the paper's law, as before; ``markov-*``:
-    :data:`MARKOV_CANDIDATES`).  With ``spectra`` the spectra's arrays are kept
+    `MARKOV_CANDIDATES`).  With ``spectra`` the spectra's arrays are kept
     under ``_spectra`` (not JSON: for figures)."""
     from granular_clock.analysis.flux_cli import measure_runs
     from granular_clock.analysis.fluxes import load_run
@@ -470,8 +470,9 @@ def plot_comparison(rows: list[dict[str, Any]], path: str | Path | None = None):
     fig, axes = plt.subplots(1, 4, figsize=(15, 3.6), constrained_layout=True)
     for ax, key, label in ((axes[0], "A", "A"), (axes[0], "R", "R"), (axes[1], "lam", "lam")):
         ax.errorbar(g, col("fit", key), yerr=err(key), fmt="o-", ms=4, capsize=2, label=label)
-    axes[0].plot(g, candidate("ode-paper", "A_threshold"), "k:",
-                 label="model's instability threshold A")
+    threshold = candidate("ode-paper", "A_threshold")
+    if np.any(np.isfinite(threshold)):  # no legend entry for a line with nothing drawn
+        axes[0].plot(g, threshold, "k:", label="model's instability threshold A")
     axes[0].set_title("fitted A and R (paper's law)")
     axes[0].legend(frameon=False, fontsize=8, loc="upper right")
     axes[0].set_ylim(bottom=0)

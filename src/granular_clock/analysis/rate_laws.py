@@ -8,7 +8,7 @@ segregation index), in simulation time units:
 ``shared``
     the paper's law, one ``F`` for both species:
     ``k0 exp(-(n^2 + R m^2) / A) (1 -/+ beta sigma)`` (small: ``-``), fitted by
-    :mod:`granular_clock.analysis.fluxes`;
+    `granular_clock.analysis.fluxes`;
 ``species``
     the same form with its own ``k0``, ``A``, ``R`` and ``beta`` for each
     species, ``F_small(n, m, sigma)`` and ``F_big(n, m, sigma)``;
@@ -27,7 +27,7 @@ block left out, which the fit never saw.  The sum over blocks is the law's
 held-out log-likelihood; its standard error against another law comes from the
 spread of the per-block differences (``sqrt(B) std``).
 
-*Selection* (:func:`select_law`): the laws are ordered by complexity
+*Selection* (`select_law`): the laws are ordered by complexity
 (``shared`` < ``species`` < ``surface``); the simplest law whose held-out
 log-likelihood falls short of the best one's by no more than
 ``SELECTION_SE`` standard errors of their difference is chosen.  That is a
@@ -332,7 +332,7 @@ def held_out(data: EscapeData, names: tuple[str, ...] = LAW_NAMES) -> dict[str, 
 
 
 def select_law(heldout: dict[str, Any]) -> dict[str, Any]:
-    """The simplest law within :data:`SELECTION_SE` standard errors of the best
+    """The simplest law within `SELECTION_SE` standard errors of the best
     held-out log-likelihood (module doc).  Returns ``chosen``, ``best`` and, for
     each law, its deficit against the best and the standard error of that."""
     names = [n for n in LAW_NAMES if n in heldout["total"]]

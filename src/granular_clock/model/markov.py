@@ -5,18 +5,18 @@ Each disc of species ``a`` in a compartment leaves it at the per-disc rate
 ``law.rate(a, n, m, sigma)`` (simulation time units), ``n``, ``m`` the
 compartment's fractions of all small and all big discs and ``sigma`` its vertical
 segregation index.  ``sigma`` is not a count: it follows the segregation
-dynamics :class:`Segregation`, ``sigma = offset + slope s`` with ``s`` relaxing
+dynamics `Segregation`, ``sigma = offset + slope s`` with ``s`` relaxing
 as ``ds/dt = lam (n m - s)`` between events (the model's own form is
 ``offset = 0``, ``slope = 1 / beta``: ``s = beta sigma``).
 
-:func:`markov_run` is exact: between two escapes the state is constant and each
+`markov_run` is exact: between two escapes the state is constant and each
 ``s`` relaxes exponentially towards its compartment's ``n m``, so each rate
 moves monotonically from its value now to its value at ``s = n m``; the larger
 of the two bounds it until the next escape, and candidate events drawn at that
 bound and accepted with probability ``rate / bound`` (thinning) are the escapes
 of the process with its time-dependent rates.
 
-:func:`lna_spectrum` is the linear-noise (van Kampen) approximation around the
+`lna_spectrum` is the linear-noise (van Kampen) approximation around the
 symmetric state ``n = m = 1/2``, ``s = 1/4``: the mean-field drift of the counts
 divided by the disc numbers, its Jacobian ``J`` (central differences) and the
 diffusion matrix ``B`` of the hops (``B_nn = r_small / N_small``, ``B_mm =
@@ -24,7 +24,7 @@ r_big / N_big`` at the symmetric state, zero for ``s``), so that the fluctuation
 obey ``dxi = J xi dt + dW``, ``<dW dW^T> = B dt``, whose spectral matrix is
 ``S(omega) = (J - i omega)^-1 B (J^T + i omega)^-1``.  It applies where the
 symmetric state is stable; the one-sided spectrum in frequency ``f`` on the
-convention of :class:`~granular_clock.analysis.spectrum.Spectrum` (``int_0^inf
+convention of `Spectrum` (``int_0^inf
 P df = variance``) is ``P(f) = 2 S(2 pi f)``.
 """
 
@@ -222,7 +222,7 @@ def mean_field_drift(law: RateLaw, segregation: Segregation | None,
 
 def jacobian(law: RateLaw, segregation: Segregation | None,
              x: NDArray[np.float64] = SYMMETRIC, h: float = 1e-6) -> NDArray[np.float64]:
-    """Jacobian of :func:`mean_field_drift` at ``x`` (central differences)."""
+    """Jacobian of `mean_field_drift` at ``x`` (central differences)."""
     out = np.empty((4, 4))
     for j in range(4):
         e = np.zeros(4)
