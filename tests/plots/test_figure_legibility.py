@@ -73,7 +73,9 @@ def test_model_comparison_has_no_empty_legend_entries(model_cycles):
     assert empty_legend_entries(fig) == []
     labels = [t.get_text() for ax in fig.axes if ax.get_legend()
               for t in ax.get_legend().get_texts()]
-    assert ("fitted model" in labels) == model_cycles
+    # each candidate model is labelled by its kind ("model" for a row without one): an
+    # entry only where it has a cycle at some gamma
+    assert ("model" in labels) == model_cycles
     assert overlapping_texts(fig) == []
 
 
