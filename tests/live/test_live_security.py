@@ -80,14 +80,16 @@ def view(tmp_path_factory):
 
 
 def _first_frame(lv) -> dict:
-    host, port, tok = _parts(lv.url)
-    url = f"http://{host}:{port}/stream" + (f"?token={tok}" if tok else "")
-    with urllib.request.urlopen(url, timeout=120) as stream:
-        for _ in range(2000):
-            line = stream.readline()
-            if line.startswith(b"data: "):
-                return json.loads(line[6:])
-    raise AssertionError("no frame in the stream")
+    return _stream_frame(lv.url)
+
+
+def _assert_the_clock_moves(lv) -> None:
+    """The simulated time of the stream's frames grows (the run was not frozen)."""
+    t = _first_frame(lv)["t"]
+    for _ in range(2000):
+        if _first_frame(lv)["t"] > t:
+            return
+    raise AssertionError("the simulated clock stopped")
 
 
 # -- item 8: controls from another site ------------------------------------------------
@@ -162,12 +164,7 @@ def test_a_control_value_the_run_cannot_take_is_refused(view, body, words):
 def test_the_run_goes_on_after_a_refused_gamma(view):
     _request(view.url, "POST", "/control", b'{"cmd": "gamma", "value": 1e308}')
     assert view.control("resume")["ok"]
-    t = _first_frame(view)["t"]
-    for _ in range(2000):
-        if _first_frame(view)["t"] > t:
-            break
-    else:
-        raise AssertionError("the simulated clock stopped")
+    _assert_the_clock_moves(view)
 
 
 def test_a_gamma_whose_speeds_the_clock_cannot_resolve_is_refused(view):
@@ -180,12 +177,7 @@ def test_a_gamma_whose_speeds_the_clock_cannot_resolve_is_refused(view):
     message = reply["message"]
     assert status == 400 and reply["ok"] is False, reply
     assert "resolve" in message or "could not advance" in message, reply
-    t = _first_frame(view)["t"]
-    for _ in range(2000):
-        if _first_frame(view)["t"] > t:
-            break
-    else:
-        raise AssertionError("the simulated clock stopped")
+    _assert_the_clock_moves(view)
     assert view.control("gamma", 0.58)["ok"]
 
 
@@ -385,12 +377,7 @@ def test_a_gamma_so_small_that_the_floor_bounces_are_unresolved_is_refused(view)
     status, reply = _request(view.url, "POST", "/control", b'{"cmd": "gamma", "value": 1e-100}')
     assert status == 400 and reply["ok"] is False, reply
     assert "lands again" in reply["message"], reply
-    t = _first_frame(view)["t"]
-    for _ in range(2000):
-        if _first_frame(view)["t"] > t:
-            break
-    else:
-        raise AssertionError("the simulated clock stopped")
+    _assert_the_clock_moves(view)
 
 
 def _ipv6_loopback() -> bool:
