@@ -35,13 +35,16 @@ def _wait_for(path: Path, proc: subprocess.Popen, timeout: float = 120.0) -> Non
 
 @pytest.mark.parametrize(("signum", "status"), [(signal.SIGTERM, 143), (signal.SIGINT, 130)])
 def test_signals_are_served_when_the_bed_makes_no_collisions(tmp_path, signum, status):
-    """Issue 11, case 6: at gamma = 1e-30 the bed freezes onto the floor and the
-    loop makes floor events without collisions (and almost without time); the
-    event budget brings it back to Python, which saves and stops within seconds.
-    The run is still going when signalled (duration 10 is out of its reach)."""
+    """Issue 11, case 6: at gamma = 1e-20 the bed freezes onto the floor and the
+    loop makes floor events without collisions (and almost without time: a disc
+    the floor sends off lands again after ~3e-10); the event budget brings it back
+    to Python, which saves and stops within seconds.  The run is still going when
+    signalled (duration 10 is out of its reach).  (gamma = 1e-30, used before, is
+    now refused up front: its bounces, 1.4e-14, are below the clock's resolution
+    at t = 10.)"""
     out = tmp_path / "cold.h5"
     proc = subprocess.Popen(
-        _cli("simulate", *SMALL, "--gamma", "1e-30", "--duration", "10",
+        _cli("simulate", *SMALL, "--gamma", "1e-20", "--duration", "10",
              "--checkpoint-interval", "0.3", "--out", str(out), "--quiet"),
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )
