@@ -5,6 +5,8 @@
 #                 the reference docs (warnings as errors) and, where Python 3.12 or 3.13 is
 #                 installed, the quick subset on each (make smoke)
 # More: make docs (reference docs, warnings as errors), make typecheck,
+#   make tutorial (runs docs/tutorial.py at full length, about a minute, and writes
+#   docs/tutorial.md and its figures docs/figures/tutorial_*.png),
 #   make smoke PY=3.12 (a venv of that Python with the package alone, and the
 #   quick subset SMOKE_TESTS; docs/install.md)
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
@@ -20,7 +22,7 @@ SRC_HASH := $(shell cat $$(find src -name '*.py' | LC_ALL=C sort) 2>/dev/null | 
 export NUMBA_CACHE_DIR := $(CURDIR)/$(VENV)/numba-cache/$(SRC_HASH)
 export MPLBACKEND := Agg
 
-.PHONY: run warmup test lint typecheck docs smoke smoke-python bench mutants clean
+.PHONY: run warmup tutorial test lint typecheck docs smoke smoke-python bench mutants clean
 
 # every install is pinned by constraints.txt (pyproject.toml holds the ranges)
 $(STAMP): pyproject.toml constraints.txt
@@ -37,6 +39,11 @@ run: warmup
 	mkdir -p runs
 	$(BIN)/granular-clock simulate --overwrite --out runs/default.h5 --plot runs/default_n_left.png
 	$(BIN)/granular-clock analyze runs/default.h5
+
+# docs/tutorial.py at full length, rendered into docs/tutorial.md with its figures
+# (docs/render_tutorial.py; tests/test_tutorial.py checks the page is in step)
+tutorial: warmup
+	$(BIN)/python docs/render_tutorial.py
 
 test: warmup
 	$(BIN)/ruff check src tests benchmarks mutation

@@ -7,6 +7,7 @@ theme:
   name: mkdocs
 nav:
   - Home: index.md
+  - Tutorial: tutorial.md
   - Guides:
       - Run files, exports, conventions: files.md
       - Input limits: input.md
