@@ -14,9 +14,9 @@
 # top to bottom: simulate the paper's box, watch the clock, analyse it, fit the
 # escape rates and run the model fitted to them.  Run it as it is
 # (`.venv/bin/python docs/tutorial.py`, after `make warmup`), or open it as a
-# notebook with jupytext.  It writes its run files into `runs/tutorial/` and its
-# figures into `docs/figures/` (the variable `GRANULAR_CLOCK_TUTORIAL_FIGURES`
-# names another folder).
+# notebook with jupytext.  It writes its run files and figures into
+# `runs/tutorial/` (the variable `GRANULAR_CLOCK_TUTORIAL_FIGURES` names another
+# folder for the figures: this page's are in `docs/figures/`).
 #
 # Its length is the environment variable `GRANULAR_CLOCK_TUTORIAL_DURATION`
 # (simulated time, default 20,000: about ten periods of the clock).  This page is
@@ -45,7 +45,7 @@ from granular_clock.md.operations import Action
 
 duration = float(os.environ.get("GRANULAR_CLOCK_TUTORIAL_DURATION", "20000"))
 out = Path("runs/tutorial")
-figures = Path(os.environ.get("GRANULAR_CLOCK_TUTORIAL_FIGURES", "docs/figures"))
+figures = Path(os.environ.get("GRANULAR_CLOCK_TUTORIAL_FIGURES", out))
 out.mkdir(parents=True, exist_ok=True)
 figures.mkdir(parents=True, exist_ok=True)
 
@@ -103,16 +103,29 @@ plt.close(ax.figure)
 # `open_run` reads a file back; `analyze` gives the regime (periodic,
 # homogeneous, asymmetric, intermittent, or too short to classify), the period,
 # the amplitudes and the phase lag between the species, after a transient it
-# detects (`docs/analysis.md`).  `granular-clock analyze runs/tutorial/run.h5`
-# prints the same.
+# detects (`docs/analysis.md`).  The two species move in opposition (small
+# discs leave L as big ones enter), so the delay of the big discs' answer is the
+# lag of `1 - m` behind `n` (`antiphase_cycles`, a positive fraction of a
+# cycle).  `granular-clock analyze runs/tutorial/run.h5` prints the same.
 
 # %%
 run = open_run(out / "run.h5")
 summary = analyze(run)
+
+
+def num(value, digits=3):
+    """A number of the summary (``None`` where the analysis could not tell)."""
+    return "-" if value is None else f"{value:.{digits}g}"
+
+
 print("regime:", summary["regime"])
-for key in ("period", "oscillation_amplitude", "mean"):
-    print(f"{key}:", summary.get(key))
-print("phase lag of the big discs:", summary.get("phase_lag"))
+for name in summary["species_names"]:
+    print(f"  {name} discs: mean {num(summary['mean'][name])}, period "
+          f"{num(summary['period'][name], 4)}, amplitude "
+          f"{num(summary['oscillation_amplitude'][name])}")
+lag = summary["phase_lag"].get("big") or {}
+print(f"phase lag of m behind n: {num(lag.get('cycles'))} cycles; of 1 - m behind n: "
+      f"{num(lag.get('antiphase_cycles'))} cycles")
 
 # %% [markdown]
 # ## The time series as xarray, with units
@@ -174,8 +187,8 @@ params = fit.params()
 cycle = measure_cycle(params)
 print(f"model: A = {params.A:.3g}, R = {params.R:.3g}, lam = {params.lam:.3g}; "
       f"symmetric state unstable up to A = {symmetric_threshold(params.R, params.lam):.3g}")
-print(f"model cycle: periodic = {cycle.periodic}, period = {cycle.period / fit.k0:.4g} "
-      f"(simulation time)")
+print(f"model cycle: periodic = {cycle.periodic}"
+      + (f", period {cycle.period / fit.k0:.4g} (simulation time)" if cycle.periodic else ""))
 trajectory = simulate_model(params, duration * fit.k0, dt_sample=0.5)
 print(f"model trajectory: {trajectory.t.size} samples, final n = {trajectory.y[-1, 0]:.3f}")
 
@@ -185,7 +198,8 @@ print(f"model trajectory: {trajectory.t.size} samples, final n = {trajectory.y[-
 # `granular_clock.analysis.rate_laws` fitted to the same escapes, the simplest
 # one within the held-out likelihood's error of the best selected, and run as
 # the Markov process of the disc numbers (`granular_clock.model.markov`) with
-# the run's disc numbers, length, sampling and measured segregation dynamics.
+# the run's disc numbers, length, sampling and measured segregation dynamics,
+# from the paper's start.
 # Its trajectory is analysed exactly as the simulation's.  With 500 and 100
 # discs the number noise matters: it can sustain oscillations of a definite
 # period where the deterministic model is at rest (`docs/rates.md`, "The
@@ -208,8 +222,8 @@ markov = markov_run(laws[chosen], segregation, counts=counts, t_end=duration,
                     sample_interval=config.sample_interval, seed=1)
 verdict = analyze_signal(markov["t"], markov["n_left"], species_names=["small", "big"],
                          counts=list(counts))
-print(f"law selected: {chosen}; Markov model regime: {verdict['regime']}, "
-      f"period: {verdict.get('period')}")
+print(f"law selected: {chosen}; Markov model regime: {verdict['regime']}, period "
+      f"{num(verdict['period']['small'], 4)} (small discs)")
 
 fig, axes = plt.subplots(3, 1, figsize=(8, 8), constrained_layout=True)
 result.plot(ax=axes[0])

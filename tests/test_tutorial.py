@@ -16,8 +16,9 @@ DOCS = Path(__file__).resolve().parents[1] / "docs"
 TUTORIAL = DOCS / "tutorial.py"
 PAGE = DOCS / "tutorial.md"
 RENDER = runpy.run_path(str(DOCS / "render_tutorial.py"))
-#: Simulated time of the short run: enough crossings for every step of the fit
-#: (its numbers are poor), a few seconds of engine time.
+#: Simulated time of the short run, a few seconds of engine time: every step runs
+#: and the fit's parameters are inside their bounds, with large errors (at 200 the
+#: fit still runs but pins A at its upper bound and lam_sim at its lower one).
 SHORT = "1500"
 
 
@@ -35,10 +36,11 @@ def test_the_tutorial_runs(tmp_path, monkeypatch, capsys):
         assert (tmp_path / "figures" / f"tutorial_{name}.png").stat().st_size > 0, name
     assert "500 + 100 discs" in out  # the default box
     assert re.search(r"^regime: \S", out, re.M)  # analyse
+    assert re.search(r"^  small discs: mean 0\.\d+, period ", out, re.M)
     for key in ("A", "R", "k0", "beta", "lam"):  # the fit's parameters, finite
         value = re.search(rf"^  {key}\s+= (\S+)", out, re.M)
         assert value and math.isfinite(float(value.group(1))), key
-    assert re.search(r"^model cycle: periodic = (True|False), period = ", out, re.M)
+    assert re.search(r"^model cycle: periodic = (True|False)", out, re.M)
     assert re.search(r"^model trajectory: \d+ samples", out, re.M)
     assert re.search(r"^law selected: \w+; Markov model regime: \S", out, re.M)
     assert "m*g*sigma1" in out
