@@ -10,7 +10,7 @@ Run from the repository's root (``make tutorial``)::
 
 The length is the tutorial's own ``GRANULAR_CLOCK_TUTORIAL_DURATION`` (default
 its full length); the page says the length it was rendered at.  ``--check``
-exits with status 1 if a code cell of the script is missing from the page
+exits with status 1 if a cell of the script is missing from the page
 (``tests/test_tutorial.py`` checks the same).
 
 The percent format is parsed here (a few lines, no jupytext needed): a line
@@ -62,10 +62,10 @@ def parse_cells(text: str) -> list[tuple[str, str]]:
 
 
 def missing_cells(script: str, page: str) -> list[str]:
-    """The code cells of ``script`` that ``page`` does not hold verbatim as a
-    fenced python block."""
+    """The cells of ``script`` that ``page`` does not hold verbatim: each code cell
+    as a fenced python block, each markdown cell as its text."""
     return [source for kind, source in parse_cells(script)
-            if kind == "code" and f"```python\n{source}\n```" not in page]
+            if (f"```python\n{source}\n```" if kind == "code" else source) not in page]
 
 
 def _figures(folder: Path) -> dict[Path, float]:
@@ -105,7 +105,7 @@ def render(script: Path = SCRIPT, page: Path = PAGE, figures: Path = FIGURES) ->
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--check", action="store_true",
-                        help="only check that every code cell is on the page")
+                        help="only check that every cell is on the page")
     args = parser.parse_args(argv)
     if args.check:
         missing = missing_cells(SCRIPT.read_text(),
@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         if missing:
             first = missing[0].splitlines()[0]
             print(f"docs/tutorial.md is out of step with docs/tutorial.py: {len(missing)} "
-                  f"code cell(s) missing (first: {first!r}); run make tutorial",
+                  f"cell(s) missing (first: {first!r}); run make tutorial",
                   file=sys.stderr)
             return 1
         return 0

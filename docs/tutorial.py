@@ -22,8 +22,8 @@
 # (simulated time, default 20,000: about ten periods of the clock).  This page is
 # the full-length run, written by `docs/render_tutorial.py`; `make test` runs the
 # same script on a short run (`tests/test_tutorial.py`), whose numbers are poor
-# but which goes through every step, and checks that every code cell below is
-# the script's own, so that the page cannot drift from the script.
+# but which goes through every step, and checks that every cell of the script
+# is on this page word for word, so that the page cannot drift from the script.
 
 # %%
 import os

@@ -1,6 +1,6 @@
 """``docs/tutorial.py`` (the jupytext tutorial) runs from start to end on a short run
 and each of its steps writes what it says; ``docs/tutorial.md`` (its rendering by
-``docs/render_tutorial.py``) holds every code cell of the script verbatim."""
+``docs/render_tutorial.py``) holds every cell of the script verbatim."""
 
 from __future__ import annotations
 
@@ -55,11 +55,14 @@ def test_the_page_is_in_step_with_the_script():
         assert (DOCS / figure).is_file(), figure
 
 
-@pytest.mark.parametrize("edit", ["a code cell changed", "a code cell added"])
+@pytest.mark.parametrize("edit", ["a code cell changed", "a code cell added",
+                                  "a markdown cell changed"])
 def test_a_stale_page_is_seen(edit):
     script = TUTORIAL.read_text()
     if edit == "a code cell changed":
         script = script.replace("seed=1)", "seed=2)", 1)
+    elif edit == "a markdown cell changed":
+        script = script.replace("## Watch the clock", "## Watch the clock tick", 1)
     else:
         script += '\n# %%\nprint("one more step")\n'
     assert script != TUTORIAL.read_text()
