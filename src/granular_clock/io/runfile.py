@@ -796,12 +796,11 @@ def _check_static(f: h5py.File, path: Path) -> None:
     """Refuse a file whose static pieces do not match their checksum; warn once
     about a file of a version before the checksum (it cannot be checked)."""
     version = _decode(f.attrs.get("format_version"))
-    if version < STATIC_CRC_FORMAT_VERSION and _sealed(f):
-        # a version lowered by hand (or by damage) would turn the check off
-        raise DamagedFileError(
-            f"run file '{path}' is damaged: it says format_version {version}, older than "
-            f"the checksum of its configuration, but carries that checksum")
     if version < STATIC_CRC_FORMAT_VERSION:
+        if _sealed(f):  # a version lowered by hand (or by damage) would turn the check off
+            raise DamagedFileError(
+                f"run file '{path}' is damaged: it says format_version {version}, older "
+                "than the checksum of its configuration, but carries that checksum")
         key = str(path.resolve())
         if key not in _WARNED:
             _WARNED.add(key)

@@ -68,12 +68,17 @@ def without_rows(record: dict[str, np.ndarray],
     recorded by the engine afterwards is the same row."""
     if rows is None or not len(rows["t"]) or not len(record["t"]):
         return record
-    drop = np.zeros(len(record["t"]), dtype=bool)
-    for t, disc, src, dst in zip(rows["t"], rows["disc"], rows["from"], rows["to"],
-                                 strict=True):
-        drop |= ((record["t"] == t) & (record["disc"] == disc) & (record["from"] == src)
-                 & (record["to"] == dst))
+    drop = np.isin(_row_keys(record), _row_keys(rows))
     return {k: np.asarray(record[k])[~drop] for k in CROSSING_KEYS}
+
+
+def _row_keys(record: dict[str, np.ndarray]) -> np.ndarray:
+    """One structured value a row (``t``, ``disc``, ``from``, ``to``), for set
+    membership in one sort rather than a scan a row."""
+    return np.rec.fromarrays(
+        [np.asarray(record["t"], dtype=np.float64)]
+        + [np.asarray(record[k], dtype=np.int64) for k in ("disc", "from", "to")],
+        names="t,disc,src,dst")
 
 
 def rows_to_commit(recorded: dict[str, np.ndarray], pending: dict[str, np.ndarray],

@@ -680,10 +680,11 @@ class Run:
             from granular_clock.md.crossings import concat_records
 
             crossings = read_rows(f, int(meta.get("n_crossings", 0)))
+            pending = sim.pending_crossings()
             if not includes_pending(f):  # a file of rows recorded only: add the pending
-                crossings = concat_records(crossings, sim.pending_crossings())
+                crossings = concat_records(crossings, pending)
             # written now (complete up to the checkpoint): not again when recorded
-            self._committed_pending = sim.pending_crossings()
+            self._committed_pending = pending
         return {
             "crossings": crossings,
             "timeseries": series,
