@@ -16,13 +16,12 @@ import json
 import os
 import shutil
 import signal
-import subprocess
-import sys
 import time
 import urllib.request
 from pathlib import Path
 
 import pytest
+from live_processes import start, stderr_of
 
 from granular_clock.io import read_run
 
@@ -49,35 +48,10 @@ if missing is not None:
     pytest.skip(f"live view browser tests skipped: {missing}", allow_module_level=True)
 
 
-def _default_signals() -> None:
-    # the child starts as from a shell: an ignored SIGINT or SIGTERM in the test
-    # process (ignored signals survive exec) would make Ctrl-C and terminate() no-ops
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, str]:
-    # stderr to a file, not a pipe: a pipe nobody reads blocks the child once full
-    err = open(tmp_path / "stderr.txt", "w")  # noqa: SIM115 - the child holds it
-    proc = subprocess.Popen([sys.executable, "-m", "granular_clock.cli", *args],
-                            cwd=tmp_path, stdout=subprocess.PIPE, stderr=err, text=True,
-                            preexec_fn=_default_signals)
-    err.close()
-    line = proc.stdout.readline()
-    if "http://" not in line:
-        proc.kill()
-        raise AssertionError(f"no address printed: {line!r} {_stderr(tmp_path)}")
-    return proc, line.split()[2]
-
-
 def _route(url: str, route: str) -> str:
     """The address of a route of the server whose page is ``url`` (with its token)."""
     base, _, query = url.partition("?")
     return f"{base}{route}?{query}"
-
-
-def _stderr(tmp_path: Path) -> str:
-    return (tmp_path / "stderr.txt").read_text()
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +73,7 @@ def browser():
 @pytest.fixture(scope="module")
 def server(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("live")
-    proc, url = _start(tmp, "live", *FLAGS, "--out", "live.h5", "--quiet")
+    proc, url = start(tmp, "live", *FLAGS, "--out", "live.h5", "--quiet")
     yield proc, url, tmp / "live.h5"
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
@@ -238,11 +212,11 @@ def test_a_second_viewer_and_a_viewer_leaving_mid_stream(browser, server):
 
 
 def test_ctrl_c_stops_the_server_and_leaves_the_run_file_complete(tmp_path):
-    proc, url = _start(tmp_path, "live", *FLAGS, "--out", "stop.h5", "--quiet")
+    proc, url = start(tmp_path, "live", *FLAGS, "--out", "stop.h5", "--quiet")
     with urllib.request.urlopen(_route(url, "stream"), timeout=30) as stream:
         _first_frame(stream)
     proc.send_signal(signal.SIGINT)
-    assert proc.wait(timeout=120) == 0, _stderr(tmp_path)
+    assert proc.wait(timeout=120) == 0, stderr_of(tmp_path)
     run = read_run(tmp_path / "stop.h5")
     assert run.complete and run.attrs["stopped_by"] == "request"
     assert run.n_samples > 0
@@ -254,7 +228,7 @@ def test_view_replays_a_file_with_a_time_slider(browser, tmp_path):
     path = tmp_path / "run.h5"
     assert main(["simulate", *FLAGS, "--duration", "20", "--snapshot-interval", "2",
                  "--quiet", "--out", str(path)]) == 0
-    proc, url = _start(tmp_path, "view", str(path))
+    proc, url = start(tmp_path, "view", str(path))
     try:
         browser.get(url)
         _wait(browser, "window.live && window.live.frames >= 1 && window.live.series >= 1")
@@ -276,7 +250,7 @@ def test_view_of_a_file_still_being_written_grows_on_the_page(browser, server, t
     proc, url, path = server  # the live run writes path
     with urllib.request.urlopen(_route(url, "stream"), timeout=30) as stream:
         _first_frame(stream)
-    viewer, view_url = _start(tmp_path, "view", str(path))
+    viewer, view_url = start(tmp_path, "view", str(path))
     try:
         browser.get(view_url)
         _wait(browser, "window.live && window.live.series >= 1")
@@ -285,5 +259,5 @@ def test_view_of_a_file_still_being_written_grows_on_the_page(browser, server, t
     finally:
         viewer.send_signal(signal.SIGINT)
         viewer.wait(timeout=60)
-    assert "Traceback" not in _stderr(tmp_path)
+    assert "Traceback" not in stderr_of(tmp_path)
 

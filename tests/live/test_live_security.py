@@ -27,6 +27,7 @@ from urllib.parse import parse_qs, urlparse
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from live_processes import start, stderr_of
 
 from granular_clock.config import SimulationConfig, Species
 from granular_clock.live.commands import LiveView, ViewBackend
@@ -258,31 +259,14 @@ def test_any_control_body_gets_a_json_answer_with_ok(view, body):
 # -- item 4 and 13: a reset never replaces a file, and the file last written is named -------
 def _start(tmp_path: Path, *args: str) -> tuple[subprocess.Popen, str]:
     """``granular-clock ARGS`` in a session of its own (Ctrl-C at a terminal goes to
-    the whole process group: :func:`_ctrl_c` sends it the same way)."""
-    err = open(tmp_path / "stderr.txt", "w")  # noqa: SIM115 - the child holds it
-    proc = subprocess.Popen([sys.executable, "-m", "granular_clock.cli", *args], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=err, text=True,
-                            preexec_fn=_default_signals, start_new_session=True)
-    err.close()
-    line = proc.stdout.readline()
-    if "http://" not in line:
-        proc.kill()
-        raise AssertionError(f"no address printed: {line!r} {_stderr(tmp_path)}")
-    return proc, line.split()[2]
+    the whole process group: `_ctrl_c` sends it the same way)."""
+    return start(tmp_path, *args, new_session=True)
 
 
 def _ctrl_c(proc: subprocess.Popen) -> None:
     """SIGINT to the process group of ``proc``, as Ctrl-C at its terminal."""
     os.killpg(proc.pid, signal.SIGINT)
 
-
-def _default_signals() -> None:
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-
-
-def _stderr(tmp_path: Path) -> str:
-    return (tmp_path / "stderr.txt").read_text()
 
 
 def _stream_frame(url: str) -> dict:
@@ -310,9 +294,9 @@ def test_a_reset_takes_a_free_name_and_the_exit_names_the_last_file(tmp_path):
         assert frame["path"] == "live-2.h5"
     finally:
         _ctrl_c(proc)
-        assert proc.wait(timeout=120) == 0, _stderr(tmp_path)
+        assert proc.wait(timeout=120) == 0, stderr_of(tmp_path)
     assert (tmp_path / "live-1.h5").read_bytes() == b"an earlier run, not to be replaced"
-    err = _stderr(tmp_path)
+    err = stderr_of(tmp_path)
     assert "the run is in live-2.h5" in err and "Traceback" not in err, err
 
 
@@ -345,7 +329,7 @@ def test_ctrl_c_while_the_worker_starts_is_a_clean_exit(tmp_path):
     proc, url = _start(tmp_path, "live", *FLAGS, "--out", "early.h5", "--quiet")
     _ctrl_c(proc)  # the address is out; the worker process is starting
     code = proc.wait(timeout=120)
-    err = _stderr(tmp_path)
+    err = stderr_of(tmp_path)
     assert code in (0, 130) and "Traceback" not in err, err
 
 
@@ -356,17 +340,17 @@ def test_serving_beyond_loopback_warns(tmp_path):
         _, port, token = _parts(url)
         assert token
         for _ in range(200):
-            if "warning" in _stderr(tmp_path):
+            if "warning" in stderr_of(tmp_path):
                 break
             time.sleep(0.05)
-        assert "warning" in _stderr(tmp_path) and "network" in _stderr(tmp_path)
+        assert "warning" in stderr_of(tmp_path) and "network" in stderr_of(tmp_path)
         status, reply = _request(url, "GET", "/info",
                                  headers={"Host": f"somewhere.else.example:{port}"})
         assert status == 403
     finally:
         _ctrl_c(proc)
         proc.wait(timeout=120)
-    assert "Traceback" not in _stderr(tmp_path)
+    assert "Traceback" not in stderr_of(tmp_path)
 
 
 def test_a_gamma_so_small_that_the_floor_bounces_are_unresolved_is_refused(view):
